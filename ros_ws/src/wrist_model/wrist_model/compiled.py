@@ -1,52 +1,147 @@
-"""Compiled (numba) evaluation of the Magnus kinematics: g, J and J̇ at every node in one pass.
+"""Compiled (numba) evaluation of the hot paths: g, J and J̇ at every node in one pass, M, C, F, B, the
+inverse dynamics, the θ-method's Newton iterations and the tendon lengths.
 
-The same formulas as ``kinematics.forward_kinematics`` and ``kinematics.jacobian_dot`` (see there for the
-equations), written as loops over the intervals so that the sequential recursion costs no Python overhead;
-the coefficient tables of ``se3`` are passed in, so both paths share the closed forms and series. Used by
-``RodModel`` when numba is importable (an optional dependency); the numpy functions remain the reference
-and the fallback, and the tests check that both agree.
+The same formulas as ``kinematics.forward_kinematics``, ``kinematics.jacobian_dot``, ``dynamics`` and
+``tendons`` (see there for the equations), written as loops over the intervals so that the sequential
+recursion costs no Python overhead; the coefficient tables of ``se3`` are passed in, so both paths share the
+closed forms and series. numba is an optional dependency; the numpy functions remain the reference and the
+fallback, and the tests check that both agree.
+
+**One numerics path per process.** ``path()`` is "numba" or "numpy", decided once, before the process's
+first model evaluation (``RodModel`` asks for it when it is first built), and never changed afterwards:
+
+* ``WRIST_MODEL_COMPILED=0`` in the environment: "numpy" (numba is then not even imported);
+* numba not importable: "numpy";
+* otherwise every kernel is loaded from numba's on-disk cache, or compiled into it, for the argument types
+  the models use (``exercise_kernels``), synchronously in the calling thread: "numba" if that works; if it
+  raises, one warning naming the error is logged and the process uses "numpy" for its whole life.
+
+``make setup`` fills the cache (``python -m wrist_model.warm_kernels``), so that in a node this costs the
+cache load (about a second) instead of a compilation (tens of seconds; more on a busy machine).
 """
 
 from __future__ import annotations
 
+import logging
+import os
 import threading
-from collections.abc import Callable
+import time
+from dataclasses import dataclass
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # pragma: no cover - exercised where numba is not installed
-    numba = None
+logger = logging.getLogger(__name__)
 
+# WRIST_MODEL_COMPILED=0 keeps numba out of the process entirely.
+DISABLED = os.environ.get("WRIST_MODEL_COMPILED", "1") == "0"
+numba = None
+_import_error = ""
+if not DISABLED:
+    try:
+        import numba
+    except ImportError as error:  # pragma: no cover - exercised where numba is not installed
+        _import_error = f"{type(error).__name__}: {error}"
+
+# The kernels exist (numba imported); whether the process uses them is ``path()``.
 AVAILABLE = numba is not None
-# Set once the kernels are compiled (or loaded from numba's on-disk cache) for the model's argument types.
-# Compiling takes tens of seconds the first time on a busy machine, so it happens in a background thread
-# (``start_warm_up``) and models use the numpy path, which gives the same results, until then.
-READY = threading.Event()
-_warm_up_lock = threading.Lock()
-_warm_up_started = False
+KERNELS = ("kinematics", "assemble", "inverse_dynamics", "theta_newton", "tendon_lengths")
 
 
-def start_warm_up(exercise: Callable[[], None]) -> None:
-    """Run ``exercise`` (calls that go through every kernel) once per process in a daemon thread, then set
-    READY. A failure leaves READY unset: the numpy path stays in use."""
-    global _warm_up_started
+@dataclass(frozen=True)
+class Decision:
+    """How the process's numerics path was decided."""
+
+    path: str  # "numba" or "numpy"
+    reason: str  # why, in a few words (for logs)
+    seconds: float = 0.0  # time spent loading or compiling the kernels
+    loaded: int = 0  # kernel specialisations loaded from the on-disk cache
+    compiled: int = 0  # kernel specialisations compiled (and written to the cache)
+    cache_path: str = ""  # where numba keeps the cache of this module
+
+
+_decision: Decision | None = None
+_decision_lock = threading.Lock()
+
+
+def path() -> str:
+    """The process's numerics path, "numba" or "numpy": decided at the first call, fixed afterwards."""
+    return decision().path
+
+
+def decision() -> Decision:
+    """The process's ``Decision`` (made at the first call, in the calling thread; see the module docstring)."""
+    global _decision
+    if _decision is None:
+        with _decision_lock:
+            if _decision is None:
+                _decision = _decide()
+    return _decision
+
+
+def describe() -> str:
+    """The path in force and why, in a few words, for a node's start-up log."""
+    d = decision()
+    if d.path == "numba":
+        return f"numba ({d.reason} in {d.seconds:.1f} s)"
+    return f"numpy ({d.reason})"
+
+
+def _decide() -> Decision:
+    if DISABLED:
+        return Decision("numpy", "WRIST_MODEL_COMPILED=0")
     if not AVAILABLE:
-        return
-    with _warm_up_lock:
-        if _warm_up_started:
-            return
-        _warm_up_started = True
+        return Decision("numpy", f"numba is not importable: {_import_error}")
+    started = time.perf_counter()
+    try:
+        exercise_kernels()
+    # Whatever numba, LLVM or its cache raise while compiling or loading must not take the model down:
+    # the numpy path gives the same results. It is said once, loudly, and the whole process stays on numpy.
+    except Exception as error:
+        logger.warning(
+            "wrist_model: the numba kernels failed to compile, so this process uses the numpy path: %s: %s",
+            type(error).__name__,
+            error,
+        )
+        logger.debug("wrist_model: the kernels' compile failure", exc_info=True)
+        reason = f"the numba kernels failed to compile: {type(error).__name__}"
+        return Decision("numpy", reason, time.perf_counter() - started)
+    seconds = time.perf_counter() - started
+    stats = [globals()[name].stats for name in KERNELS]
+    loaded = sum(sum(s.cache_hits.values()) for s in stats)
+    compiled = sum(sum(s.cache_misses.values()) for s in stats)
+    cache_path = stats[0].cache_path
+    how = "compiled" if compiled else "loaded from the on-disk cache"
+    logger.info("wrist_model: numba kernels %s in %.1f s (%s)", how, seconds, cache_path)
+    return Decision("numba", f"kernels {how}", seconds, loaded, compiled, cache_path)
 
-    def run() -> None:
-        try:
-            exercise()
-        except Exception:  # the numpy path is always there; a broken numba must not break the model
-            return
-        READY.set()
 
-    threading.Thread(target=run, name="wrist_model-jit-warm-up", daemon=True).start()
+def exercise_kernels() -> None:
+    """Call every kernel once through ``RodModel`` with a small rod, so that each is compiled (or loaded
+    from the cache) for the argument types the models pass. Raises what numba raises."""
+    from .integrators import ImplicitIntegrator
+    from .rod import RodModel
+
+    rod = RodModel(
+        length=0.1,
+        EI=0.1,
+        GJ=0.1,
+        EA=10.0,
+        GA=10.0,
+        rho_A=0.1,
+        rho_J=1e-5,
+        strains=("kx", "ky", "nz"),
+        order=1,
+        damping_time=0.01,
+    )
+    rod.use_compiled = True  # this rod goes through the kernels without asking path() (being decided)
+    rod.add_tendon((0.01, 0.0))
+    rod.add_body(1.0, 0.1, (1e-4, 1e-4, 1e-4), (0.0, 0.0, 0.01))
+    q = np.full(rod.n_dof, 0.1)
+    rod.dynamics(q, q, [1.0])  # kinematics (one rate direction), assemble
+    rod.equilibrium_residual(q, np.array([1.0]))  # kinematics (n_dof directions)
+    rod.inverse_dynamics(q, q, q, [1.0])  # inverse_dynamics
+    rod.tendon_lengths(q)  # tendon_lengths
+    ImplicitIntegrator(rod, 0.01).step(q, q, [1.0])  # theta_newton
 
 
 if AVAILABLE:

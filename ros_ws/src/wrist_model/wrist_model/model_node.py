@@ -25,6 +25,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from wrist_interfaces.msg import Matrix
 from wrist_interfaces.srv import ComputeDynamics, ComputeStatics
+from wrist_model import compiled
 from wrist_model.se3 import log_so3
 from wrist_model.service import ModelService
 from wrist_model.wrist import WristModel
@@ -93,7 +94,10 @@ class ModelNode(Node):
         self.diagnostics_timer = self.create_timer(
             self.get_parameter("diagnostics_period").value, self._publish_diagnostics
         )
-        self.get_logger().info(f"wrist model ready: {self.service_core.model.n_dof} DOF, 5 tendons")
+        self.get_logger().info(
+            f"wrist model ready: {self.service_core.model.n_dof} DOF, 5 tendons, "
+            f"numerics {compiled.describe()}"
+        )
 
     @staticmethod
     def _load_model(path: str) -> WristModel:

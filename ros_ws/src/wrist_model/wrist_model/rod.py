@@ -6,7 +6,6 @@ at any (q, q̇, τ). Adding a tendon, body or point wrench invalidates the built
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
@@ -38,18 +37,19 @@ class RodModel:
 
     ``damping_time`` t_d (s) sets Kelvin–Voigt damping Υ = t_d Σ (viscosity proportional to the moduli),
     hence D = t_d K. ``n_gauss`` is the number of Gauss points (default 2·max order + 4).
-    The hot paths run compiled (``wrist_model.compiled``) when numba is installed: ``use_compiled`` None
-    (the default) means "once the kernels are ready" (they compile in the background at the first model
-    build), True means always (compiling on first use), False never (also WRIST_MODEL_COMPILED=0 in the
-    environment). Both paths give the same results to round-off.
+    The hot paths run compiled (``wrist_model.compiled``) when the process's numerics path is "numba":
+    ``use_compiled`` None (the default) follows ``compiled.path()``, decided once per process at the first
+    model build and fixed afterwards (numba if its kernels load or compile, numpy otherwise or with
+    WRIST_MODEL_COMPILED=0). True (the kernels, compiling them on first use) and False (numpy) are explicit
+    choices for one model, for comparisons and benchmarks. Both paths give the same results to round-off.
     """
 
-    use_compiled: bool | None = None if os.environ.get("WRIST_MODEL_COMPILED", "1") != "0" else False
+    use_compiled: bool | None = None
 
     def compiled_now(self) -> bool:
         """Whether this evaluation goes through the compiled kernels (see the class docstring)."""
         if self.use_compiled is None:
-            return compiled.READY.is_set()
+            return compiled.path() == "numba"
         return bool(self.use_compiled) and compiled.AVAILABLE
 
     def __init__(
@@ -176,7 +176,7 @@ class RodModel:
         self._workspace = (np.empty((grid.n_nodes, 4, 4)), np.empty((grid.n_nodes, 6, self.n_dof)))  # g, J
         self._built = True
         if self.use_compiled is None:
-            compiled.start_warm_up(_exercise_kernels)
+            compiled.path()  # the process's numerics path, decided before the first evaluation
 
     def ensure_built(self) -> None:
         if not self._built:
@@ -454,30 +454,3 @@ class RodModel:
 
         self.ensure_built()
         return solve_statics(self, self.check_tensions(tensions), q0, **options).q
-
-
-def _exercise_kernels() -> None:
-    """Go through every compiled kernel once with a small rod of the usual argument types (the warm-up)."""
-    rod = RodModel(
-        length=0.1,
-        EI=0.1,
-        GJ=0.1,
-        EA=10.0,
-        GA=10.0,
-        rho_A=0.1,
-        rho_J=1e-5,
-        strains=("kx", "ky", "nz"),
-        order=1,
-        damping_time=0.01,
-    )
-    rod.use_compiled = True
-    rod.add_tendon((0.01, 0.0))
-    rod.add_body(1.0, 0.1, (1e-4, 1e-4, 1e-4), (0.0, 0.0, 0.01))
-    q = np.full(rod.n_dof, 0.1)
-    rod.dynamics(q, q, [1.0])
-    rod.equilibrium_residual(q, np.array([1.0]))
-    rod.inverse_dynamics(q, q, q, [1.0])
-    rod.tendon_lengths(q)
-    from .integrators import ImplicitIntegrator
-
-    ImplicitIntegrator(rod, 0.01).step(q, q, [1.0])
