@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up the workspace from nothing: a venv in .venv, the pinned requirements, the ROS wheels' CMake
-# repair, and `colcon build` of ros_ws. Idempotent: a second run with nothing changed reinstalls nothing.
+# repair, `colcon build` of ros_ws, and the model kernels' numba cache. Idempotent: a second run with
+# nothing changed reinstalls nothing.
 #
 # ROS source: the PyPI wheels by default. With WRIST_ROS=system a ROS 2 Jazzy under /opt/ros/jazzy is used
 # instead: the venv sees the system site-packages, the ROS pins are skipped and no CMake repair is done.
@@ -77,4 +78,10 @@ cd "$repo/ros_ws"
 flock /tmp/colcon.lock colcon build --symlink-install --event-handlers console_direct- summary- \
   --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$venv/bin/python" > "$repo/ros_ws/log/colcon-last.log" 2>&1 \
   || { tail -n 60 "$repo/ros_ws/log/colcon-last.log" >&2; fail "colcon build failed (full log: ros_ws/log/colcon-last.log)"; }
+
+# 6. Fill numba's on-disk cache with the model's kernels (wrist_model/__pycache__ in the source tree, the one
+# the nodes load), so that no process compiles them: tens of seconds the first time, about a second after.
+say "numba kernel cache of wrist_model (compiles only what the cache lacks)"
+"$venv/bin/python" -m wrist_model.warm_kernels \
+  || echo "setup: WARNING: the wrist_model kernels did not compile (see above); the model runs on numpy" >&2
 say "ready: the workspace is built in ros_ws/install"
