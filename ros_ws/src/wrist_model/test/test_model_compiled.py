@@ -64,3 +64,30 @@ def test_compiled_tendon_lengths_equal_the_numpy_reference(wrist):
     q = np.random.default_rng(8).normal(size=wrist.n_dof)
     fast, reference = _both(wrist, lambda: wrist.tendon_lengths(q))
     np.testing.assert_allclose(fast, reference, atol=1e-15)
+
+
+def test_strided_and_read_only_inputs_use_the_kernels_already_compiled(wrist):
+    """The model hands the kernels C-contiguous, writeable vectors whatever it is given, so that a view
+    (a column of a trajectory, a read-only array) compiles no new specialisation in the middle of a run."""
+    n = wrist.n_dof
+    tensions = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    previous = wrist.use_compiled
+    try:
+        wrist.use_compiled = True
+        wrist.dynamics(np.zeros(n), np.zeros(n), tensions)
+        wrist.equilibrium_residual(np.zeros(n), tensions)
+        wrist.inverse_dynamics(np.zeros(n), np.zeros(n), np.zeros(n), tensions)
+        wrist.tendon_lengths(np.zeros(n))
+        before = {name: len(getattr(compiled, name).signatures) for name in compiled.KERNELS}
+        columns = np.zeros((n, 3))
+        read_only = np.zeros(n)
+        read_only.flags.writeable = False
+        strided_tensions = np.repeat(tensions, 2)[::2]
+        wrist.dynamics(columns[:, 0], columns[:, 1], strided_tensions)
+        wrist.equilibrium_residual(columns[:, 2], strided_tensions)
+        wrist.inverse_dynamics(read_only, columns[:, 0], columns[:, 1], strided_tensions)
+        wrist.tendon_lengths(read_only)
+        after = {name: len(getattr(compiled, name).signatures) for name in compiled.KERNELS}
+    finally:
+        wrist.use_compiled = previous
+    assert after == before

@@ -184,16 +184,21 @@ class RodModel:
 
     # -- evaluation -------------------------------------------------------------------------------------
     def check_q(self, q, name: str = "q") -> np.ndarray:
-        """``q`` as a finite float vector of length n_dof, or ValueError naming what is wrong."""
+        """``q`` as a finite float vector of length n_dof, or ValueError naming what is wrong.
+
+        The vector is C-contiguous and writeable (a copy if ``q`` is not): the one array type the compiled
+        kernels are compiled and cached for (a strided or read-only view would compile a new
+        specialisation, for seconds, in the middle of a run)."""
         self.ensure_built()
         if (
             type(q) is np.ndarray
             and q.dtype == np.float64
             and q.shape == (self.n_dof,)
+            and q.flags.carray
             and np.isfinite(q.sum())
         ):
             return q  # the common case, checked cheaply (a NaN or inf makes the sum non-finite)
-        q = np.asarray(q, dtype=float).reshape(-1)
+        q = np.array(q, dtype=float).reshape(-1)
         if q.shape != (self.n_dof,):
             raise ValueError(f"{name} must have length n_dof = {self.n_dof}, got {q.shape[0]}")
         if not np.all(np.isfinite(q)):
@@ -201,16 +206,18 @@ class RodModel:
         return q
 
     def check_tensions(self, tensions) -> np.ndarray:
-        """``tensions`` as a finite, non-negative vector with one value per tendon, or ValueError."""
+        """``tensions`` as a finite, non-negative vector with one value per tendon (C-contiguous and
+        writeable, as ``check_q``), or ValueError."""
         if (
             type(tensions) is np.ndarray
             and tensions.dtype == np.float64
             and tensions.shape == (self.n_tendons,)
+            and tensions.flags.carray
             and np.isfinite(tensions.sum())
             and (self.n_tendons == 0 or tensions.min() >= 0.0)
         ):
             return tensions
-        tensions = np.asarray([] if tensions is None else tensions, dtype=float).reshape(-1)
+        tensions = np.array([] if tensions is None else tensions, dtype=float).reshape(-1)
         if tensions.shape != (self.n_tendons,):
             raise ValueError(
                 f"tensions must have one value per tendon ({self.n_tendons}), got {tensions.shape[0]}"
@@ -426,6 +433,7 @@ class RodModel:
     # -- statics ----------------------------------------------------------------------------------------
     def equilibrium_residual(self, q, tensions, load_factor: float = 1.0, jacobian: bool = True):
         """r(q) = K q − λ (B(q) τ + F(q)) and, if asked, its analytic Jacobian ∂r/∂q."""
+        q = self.check_q(q)
         g, J, dJ = self._poses_and_jacobians(q, np.eye(self.n_dof) if jacobian else None)  # dJ[k] = ∂J/∂q_k
         strain = self.gauss_strain(q)
         B = self.tendon_set.actuation_matrix(strain)
