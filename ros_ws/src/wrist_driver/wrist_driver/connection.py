@@ -96,6 +96,14 @@ class Snapshot:
 
 
 class DeviceConnection:
+    """See the module docstring. Two locks, taken in this order and never the other way round:
+
+    ``_io_lock`` serialises requests on the installed link (one request outstanding); ``_lock`` guards the
+    state the other threads read (:meth:`snapshot`) or hand over (:meth:`submit_targets`) and is held only
+    for short updates, never across serial I/O. A reconnect handshakes on a link of its own, outside both
+    locks, and installs it when it is ready, so a lost or hung device never blocks :meth:`snapshot`.
+    """
+
     def __init__(
         self,
         settings: ConnectionSettings,
@@ -110,7 +118,8 @@ class DeviceConnection:
         self._open_port = open_port
         self._clock = clock
         self._log = log
-        self._lock = threading.RLock()
+        self._lock = threading.RLock()  # state; short critical sections only
+        self._io_lock = threading.RLock()  # the installed link; held through its requests
         self._work = threading.Event()
         self._link: DeviceLink | None = None
         self._state = ConnectionState.CLOSED
@@ -134,36 +143,60 @@ class DeviceConnection:
         """Open the port and handshake within handshake_timeout; raises DeviceConnectionError on failure."""
         with self._lock:
             self._state = ConnectionState.DISCONNECTED
-            try:
-                return self._connect_once()
-            except DeviceConnectionError as error:
+        try:
+            link, hello = self._handshake()
+            self._install(link, hello)
+        except DeviceConnectionError as error:
+            with self._lock:
                 self.last_error = str(error)
-                self._drop_link()
-                raise
+            raise
+        return hello
 
     def close(self) -> None:
+        """Disable the motors (best effort) and close the port; a reconnect under way gives up."""
         with self._lock:
-            if self._link is not None and self._state == ConnectionState.CONNECTED:
+            was_connected = self._state == ConnectionState.CONNECTED
+            self._state = ConnectionState.CLOSED
+            self._enabled_wanted = False
+            self._pending_targets = None
+        self._work.set()
+        with self._io_lock:
+            if self._link is not None and was_connected:
                 # Closing anyway if this fails: the firmware watchdog disables the motors without us.
                 with contextlib.suppress(LinkError):
                     self._link.set_enable(False)
             self._drop_link()
-            self._state = ConnectionState.CLOSED
-            self._enabled_wanted = False
 
     def set_enabled(self, enabled: bool) -> None:
-        """Enable or disable the motors now; raises DeviceConnectionError if the device does not confirm."""
+        """Enable or disable the motors now; raises DeviceConnectionError if the device does not confirm.
+
+        Never waits for a reconnect: while the device is away, enabling is refused at once and disabling
+        is recorded for the reconnect to apply. A failed enable leaves the motors wanted off. The I/O
+        thread's supervision brings the device to the wanted state should a handshake have raced this.
+        """
         with self._lock:
-            self._enabled_wanted = enabled
             self._pending_targets = None
-            if self._link is None or self._state != ConnectionState.CONNECTED:
+            if self._state != ConnectionState.CONNECTED:
+                self._enabled_wanted = False
                 if enabled:
                     raise DeviceConnectionError(f"cannot enable the motors: link is {self._state.value}")
                 return
+        with self._io_lock:
+            with self._lock:
+                link = self._link if self._state == ConnectionState.CONNECTED else None
+                self._enabled_wanted = enabled and link is not None
+                state = self._state
+            if link is None:
+                if enabled:
+                    raise DeviceConnectionError(f"cannot enable the motors: link is {state.value}")
+                return
             try:
-                self._link.set_enable(enabled)
-                self._refresh_status()
+                link.set_enable(enabled)
+                self._refresh_status(link)
             except LinkError as error:
+                if enabled:
+                    with self._lock:
+                        self._enabled_wanted = False
                 self._on_link_error(error)
                 raise DeviceConnectionError(
                     f"device did not confirm {'enable' if enabled else 'disable'}: {error}"
@@ -174,12 +207,15 @@ class DeviceConnection:
 
         Raises DeviceConnectionError with the reason: not connected, or the device refused (motors moving).
         """
-        with self._lock:
-            if self._link is None or self._state != ConnectionState.CONNECTED:
-                raise DeviceConnectionError(f"cannot zero: link is {self._state.value}")
+        if self._connected_link() is None:
+            raise DeviceConnectionError(f"cannot zero: link is {self.state.value}")
+        with self._io_lock:
+            link = self._connected_link()
+            if link is None:
+                raise DeviceConnectionError(f"cannot zero: link is {self.state.value}")
             try:
-                self._link.set_position((1 << self.mapping.motor_count) - 1, list(positions))
-                self._refresh_status()
+                link.set_position((1 << self.mapping.motor_count) - 1, list(positions))
+                self._refresh_status(link)
             except LinkError as error:
                 self._on_link_error(error)
                 raise DeviceConnectionError(f"zeroing failed: {error}") from error
@@ -196,37 +232,51 @@ class DeviceConnection:
         """For the I/O thread between service() rounds: sleep up to ``timeout`` s, less if targets arrive."""
         self._work.wait(timeout)
 
+    @property
+    def state(self) -> ConnectionState:
+        with self._lock:
+            return self._state
+
     # -- I/O thread -----------------------------------------------------------------------------
     def service(self) -> float:
-        """One round of work: reconnect when due, else send targets, poll status or send a heartbeat.
-
-        Returns the time (s) until the next scheduled work, for the I/O thread's wait.
-        """
+        """One round of I/O: reconnect, send targets, poll status or heartbeat. Returns the idle time (s)."""
         self._work.clear()  # before looking for targets: one submitted after this wakes the next wait
         with self._lock:
-            now = self._clock()
-            if self._state == ConnectionState.CLOSED:
-                return 0.05
-            if self._state == ConnectionState.DISCONNECTED:
-                if now >= self._next_attempt:
-                    self._reconnect(now)
+            state, next_attempt = self._state, self._next_attempt
+        if state == ConnectionState.CLOSED:
+            return 0.05
+        if state == ConnectionState.DISCONNECTED:
+            if self._clock() >= next_attempt:
+                self._reconnect()
+            with self._lock:
                 return max(0.0, self._next_attempt - self._clock())
-            assert self._link is not None
-            try:
+        with self._io_lock:
+            with self._lock:
+                link = self._connected_link()
+                if link is None:
+                    return 0.0  # closed or lost meanwhile
+                now = self._clock()
                 status_due = (
                     self._status_time is None or now - self._status_time >= self.settings.status_period
                 )
+                targets = None
                 if self._pending_targets is not None and not status_due:
-                    self._send_targets()
+                    targets, self._pending_targets = self._pending_targets, None
+                heartbeat_due = now - self._last_tx >= self.settings.heartbeat_period
+            try:
+                if targets is not None:
+                    self._send_targets(link, targets)
                 elif status_due:
-                    self._refresh_status()
-                    self._supervise()
-                elif now - self._last_tx >= self.settings.heartbeat_period:
-                    self._link.heartbeat()
-                    self._last_tx = self._clock()
+                    self._refresh_status(link)
+                    self._supervise(link)
+                elif heartbeat_due:
+                    link.heartbeat()
+                    with self._lock:
+                        self._last_tx = self._clock()
             except LinkError as error:
                 self._on_link_error(error)
                 return 0.0
+        with self._lock:
             if self._pending_targets is not None or self._status_time is None:
                 return 0.0
             now = self._clock()
@@ -239,19 +289,22 @@ class DeviceConnection:
             )
 
     def snapshot(self) -> Snapshot:
+        """The state for diagnostics and commands; never waits for serial I/O."""
         with self._lock:
             stats = dict(self._retired_stats)
             crc = self._retired_crc_errors
-            if self._link is not None:
-                for key, value in self._link.stats.as_dict().items():
+            link = self._link
+            if link is not None:
+                # The I/O thread updates these counters outside the lock: a read may be one request behind.
+                for key, value in link.stats.as_dict().items():
                     stats[key] = stats.get(key, 0) + value
-                crc += self._link.parser.stats.rejected
+                crc += link.parser.stats.rejected
             return Snapshot(
                 self._state,
                 self._hello,
                 self._status,
                 self._status_time,
-                self._link.last_reply_time if self._link is not None else None,
+                link.last_reply_time if link is not None else None,
                 self._enabled_wanted,
                 stats,
                 crc,
@@ -263,117 +316,143 @@ class DeviceConnection:
             )
 
     # -- internals ------------------------------------------------------------------------------
-    def _connect_once(self) -> HelloReply:
+    def _connected_link(self) -> DeviceLink | None:
+        with self._lock:
+            return self._link if self._state == ConnectionState.CONNECTED else None
+
+    def _closed(self) -> bool:
+        with self._lock:
+            return self._state == ConnectionState.CLOSED
+
+    def _handshake(self) -> tuple[DeviceLink, HelloReply]:
+        """Open the port, say HELLO until answered, check and configure the device: on a link of its own.
+
+        No lock is held meanwhile (the link is not installed yet); it gives up early once close() was called.
+        """
         port = self._open_port(self.settings.port, self.settings.baud_rate)
         link = DeviceLink(port, reply_timeout=self.settings.reply_timeout, max_retries=0, clock=self._clock)
+        try:
+            hello = self._say_hello(link)
+            problems = []
+            if hello.motor_count != self.mapping.motor_count:
+                problems.append(
+                    f"firmware drives {hello.motor_count} motors, mapping expects {self.mapping.motor_count}"
+                )
+            if hello.microsteps_per_rev != self.mapping.microsteps_per_rev:
+                problems.append(
+                    f"firmware reports {hello.microsteps_per_rev} microsteps/rev, microsteps_per_rev is "
+                    f"{self.mapping.microsteps_per_rev} (check the DM542 DIP switches)"
+                )
+            speed = self.mapping.speed_limit_steps()
+            if speed > hello.max_step_rate:
+                problems.append(
+                    f"max_speed needs {speed} steps/s, firmware allows at most {hello.max_step_rate}"
+                )
+            if problems:
+                raise DeviceConnectionError("; ".join(problems))
+            link.max_retries = self.settings.max_retries
+            try:
+                self._configure_device(link, after_reset=None)
+            except LinkError as error:
+                raise DeviceConnectionError(
+                    f"configuring the device after handshake failed: {error}"
+                ) from error
+        except BaseException:
+            self._retire(link)
+            raise
+        return link, hello
+
+    def _say_hello(self, link: DeviceLink) -> HelloReply:
         deadline = self._clock() + self.settings.handshake_timeout
-        hello = None
         last_problem = "no reply"
         # Opening the port resets a Mega (DTR); its bootloader ignores us for ~1.5 s, so keep saying HELLO.
         while self._clock() < deadline:
+            if self._closed():
+                raise DeviceConnectionError("connection closed during the handshake")
             try:
-                hello = link.hello()
-                break
+                return link.hello()
             except LinkClosedError as error:
-                link.close()
                 raise DeviceConnectionError(
                     f"serial port {self.settings.port!r} failed during handshake: {error}"
                 ) from error
             except NakError as error:
-                link.close()
                 raise DeviceConnectionError(f"firmware refused the handshake: {error}") from error
             except LinkError as error:
                 last_problem = str(error)
-        if hello is None:
-            link.close()
-            raise DeviceConnectionError(
-                f"no handshake from {self.settings.port!r} within {self.settings.handshake_timeout:.1f} s "
-                f"({last_problem}); is the firmware running and the baud rate {self.settings.baud_rate}?"
-            )
-        problems = []
-        if hello.motor_count != self.mapping.motor_count:
-            problems.append(
-                f"firmware drives {hello.motor_count} motors, mapping expects {self.mapping.motor_count}"
-            )
-        if hello.microsteps_per_rev != self.mapping.microsteps_per_rev:
-            problems.append(
-                f"firmware reports {hello.microsteps_per_rev} microsteps/rev, microsteps_per_rev is "
-                f"{self.mapping.microsteps_per_rev} (check the DM542 DIP switches)"
-            )
-        speed = self.mapping.speed_limit_steps()
-        if speed > hello.max_step_rate:
-            problems.append(f"max_speed needs {speed} steps/s, firmware allows at most {hello.max_step_rate}")
-        if problems:
-            link.close()
-            raise DeviceConnectionError("; ".join(problems))
-        link.max_retries = self.settings.max_retries
-        self._link = link
-        self._hello = hello
-        try:
-            self._configure_device(after_reset=None)
-        except LinkError as error:
-            self._drop_link()
-            raise DeviceConnectionError(f"configuring the device after handshake failed: {error}") from error
-        self._state = ConnectionState.CONNECTED
-        self.counters.connects += 1
-        self.last_error = ""
-        self._log(f"connected to firmware {hello.firmware_version_text} on {self.settings.port}")
-        return hello
+        raise DeviceConnectionError(
+            f"no handshake from {self.settings.port!r} within {self.settings.handshake_timeout:.1f} s "
+            f"({last_problem}); is the firmware running and the baud rate {self.settings.baud_rate}?"
+        )
 
-    def _configure_device(self, after_reset: bool | None) -> None:
+    def _install(self, link: DeviceLink, hello: HelloReply) -> None:
+        with self._io_lock, self._lock:
+            if self._state == ConnectionState.CLOSED:
+                self._retire(link)
+                raise DeviceConnectionError("connection closed during the handshake")
+            self._link = link
+            self._hello = hello
+            self._state = ConnectionState.CONNECTED
+            self.counters.connects += 1
+            self.last_error = ""
+        self._work.set()  # targets may be waiting; and supervision catches up with the enable wish
+        self._log(f"connected to firmware {hello.firmware_version_text} on {self.settings.port}")
+
+    def _configure_device(self, link: DeviceLink, after_reset: bool | None) -> None:
         """Limits, position restore after a reboot, and enable state; after_reset None = find out."""
-        assert self._link is not None
-        previous_status = self._status
-        previous_uptime = self._last_uptime
-        status = self._link.status()
-        self._last_uptime = status.uptime_ms
+        with self._lock:
+            previous_status = self._status
+            previous_uptime = self._last_uptime
+        status = link.status()
+        with self._lock:
+            self._last_uptime = status.uptime_ms
         if after_reset is None:
             after_reset = previous_uptime is not None and status.uptime_ms < previous_uptime
         if after_reset:
-            self.counters.device_resets += 1
+            with self._lock:
+                self.counters.device_resets += 1
             self._log("device rebooted: step counters were lost")
             if self.settings.restore_positions_after_reset and previous_status is not None:
                 mask = (1 << self.mapping.motor_count) - 1
-                self._link.set_position(mask, list(previous_status.positions))
+                link.set_position(mask, list(previous_status.positions))
         n = self.mapping.motor_count
-        self._link.set_limits(
-            [self.mapping.speed_limit_steps()] * n, [self.mapping.acceleration_limit_steps()] * n
-        )
-        self._device_trips = status.watchdog_trips
-        if self._enabled_wanted:
-            self._link.set_enable(True)
-            self.counters.re_enables += 1
-        self._refresh_status()
+        link.set_limits([self.mapping.speed_limit_steps()] * n, [self.mapping.acceleration_limit_steps()] * n)
+        with self._lock:
+            self._device_trips = status.watchdog_trips
+            enable = self._enabled_wanted
+        if enable:
+            link.set_enable(True)
+            with self._lock:
+                self.counters.re_enables += 1
+        self._refresh_status(link)
 
-    def _reconnect(self, now: float) -> None:
+    def _reconnect(self) -> None:
         try:
-            self._connect_once()
+            link, hello = self._handshake()
+            self._install(link, hello)
         except DeviceConnectionError as error:
-            self.last_error = str(error)
-            self._next_attempt = self._clock() + self.settings.reconnect_period
-            self._drop_link()
+            with self._lock:
+                if self._state != ConnectionState.CLOSED:
+                    self.last_error = str(error)
+                self._next_attempt = self._clock() + self.settings.reconnect_period
 
-    def _send_targets(self) -> None:
-        assert self._link is not None and self._pending_targets is not None
-        targets = self._pending_targets
-        self._pending_targets = None
+    def _send_targets(self, link: DeviceLink, targets: list[int]) -> None:
         try:
-            self._link.set_targets(targets)
-            self._last_tx = self._clock()
-            self.counters.targets_sent += 1
+            link.set_targets(targets)
+            with self._lock:
+                self._last_tx = self._clock()
+                self.counters.targets_sent += 1
         except NakError as error:
             self._count_failure(error)
             if is_not_ready(error):
-                self._handle_reboot()
+                self._handle_reboot(link)
             elif error.reason == NakReason.DISABLED:
-                self._refresh_status()
-                self._supervise()
+                self._refresh_status(link)
+                self._supervise(link)
         except LinkError as error:
             self._count_failure(error)
             raise
 
     def _count_failure(self, error: LinkError) -> None:
-        self.counters.targets_failed += 1
         if isinstance(error, NakError):
             try:
                 key = f"nak_{NakReason(error.reason).name.lower()}"
@@ -381,64 +460,82 @@ class DeviceConnection:
                 key = f"nak_{error.reason}"
         else:
             key = type(error).__name__
-        self.counters.failures_by_reason[key] = self.counters.failures_by_reason.get(key, 0) + 1
-        self.last_failure = f"targets not applied: {error}"
+        with self._lock:
+            self.counters.targets_failed += 1
+            self.counters.failures_by_reason[key] = self.counters.failures_by_reason.get(key, 0) + 1
+            self.last_failure = f"targets not applied: {error}"
 
-    def _refresh_status(self) -> None:
-        assert self._link is not None
+    def _refresh_status(self, link: DeviceLink) -> None:
         try:
-            status = self._link.status()
+            status = link.status()
         except NakError as error:
             if is_not_ready(error):
-                self._handle_reboot()
+                self._handle_reboot(link)
                 return
             raise
         now = self._clock()
-        if self._last_uptime is not None and status.uptime_ms < self._last_uptime:
+        with self._lock:
+            rebooted = self._last_uptime is not None and status.uptime_ms < self._last_uptime
             self._last_uptime = status.uptime_ms
-            self._handle_reboot()
-            return
-        self._status = status
-        self._status_time = now
-        self._last_tx = now
-        self._last_uptime = status.uptime_ms
+            if not rebooted:
+                self._status = status
+                self._status_time = now
+                self._last_tx = now
+        if rebooted:
+            self._handle_reboot(link)
 
-    def _supervise(self) -> None:
-        """React to what STATUS says: count watchdog trips, re-enable if the motors should run."""
-        status = self._status
-        if status is None or self._link is None:
-            return
-        if self._device_trips is not None and status.watchdog_trips != self._device_trips:
-            self.counters.watchdog_trips += (status.watchdog_trips - self._device_trips) & 0xFFFF
+    def _supervise(self, link: DeviceLink) -> None:
+        """React to what STATUS says: count watchdog trips, bring the motors to the enable state wanted."""
+        with self._lock:
+            status = self._status
+            if status is None:
+                return
+            tripped = self._device_trips is not None and status.watchdog_trips != self._device_trips
+            if tripped:
+                self.counters.watchdog_trips += (status.watchdog_trips - self._device_trips) & 0xFFFF
+            self._device_trips = status.watchdog_trips
+            wanted = self._enabled_wanted
+        if tripped:
             self._log(
                 f"firmware watchdog tripped (device count {status.watchdog_trips}): motors were disabled"
             )
-        self._device_trips = status.watchdog_trips
-        if self._enabled_wanted and not status.enabled:
-            self._link.set_enable(True)
-            self.counters.re_enables += 1
-            self._refresh_status()
+        if wanted != status.enabled:
+            link.set_enable(wanted)
+            if wanted:
+                with self._lock:
+                    self.counters.re_enables += 1
+            self._refresh_status(link)
 
-    def _handle_reboot(self) -> None:
-        assert self._link is not None
-        self._link.hello()
-        self._configure_device(after_reset=True)
+    def _handle_reboot(self, link: DeviceLink) -> None:
+        link.hello()
+        self._configure_device(link, after_reset=True)
 
     def _on_link_error(self, error: LinkError) -> None:
         if isinstance(error, (LinkClosedError, LinkTimeoutError)):
-            self.last_error = f"link lost: {error}"
-            self._log(self.last_error)
+            message = f"link lost: {error}"
+            with self._lock:
+                self.last_error = message
+                if self._state == ConnectionState.CONNECTED:
+                    self._state = ConnectionState.DISCONNECTED
+                    self.counters.disconnects += 1
+                self._next_attempt = self._clock() + self.settings.reconnect_period
             self._drop_link()
-            self._state = ConnectionState.DISCONNECTED
-            self.counters.disconnects += 1
-            self._next_attempt = self._clock() + self.settings.reconnect_period
+            self._log(message)
         else:
-            self.last_error = str(error)
+            with self._lock:
+                self.last_error = str(error)
 
     def _drop_link(self) -> None:
-        if self._link is not None:
-            for key, value in self._link.stats.as_dict().items():
+        """Uninstall and close the link; called with the I/O lock held (or before any link is installed)."""
+        with self._lock:
+            link, self._link = self._link, None
+        if link is not None:
+            self._retire(link)
+
+    def _retire(self, link: DeviceLink) -> None:
+        """Keep a closed link's counters in the totals, and close it."""
+        with self._lock:
+            for key, value in link.stats.as_dict().items():
                 self._retired_stats[key] = self._retired_stats.get(key, 0) + value
-            self._retired_crc_errors += self._link.parser.stats.rejected
-            self._link.close()
-            self._link = None
+            self._retired_crc_errors += link.parser.stats.rejected
+        link.close()
