@@ -2,7 +2,11 @@
 
 Levels: ERROR while the device is disconnected or configure failed; WARN while unconfigured, when the
 firmware's watchdog has tripped and the motors are off, or when the last reply is older than ack_age_warn;
-OK otherwise. Every counter is reported, so nothing refused or failed goes unseen.
+OK otherwise. Every counter is reported, so nothing refused or failed goes unseen. ``motors_enabled`` is the
+last confirmed state of a connected device: false while disconnected (the firmware watchdog switches the
+motors off once the host goes quiet), whatever the last status said.
+
+:class:`RetryLog` decides which failures of a retried action (autostart's configure) are worth a log line.
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ def driver_report(
     now: float,
     ack_age_warn: float,
     configure_error: str = "",
+    configure_failures: int = 0,
 ) -> Report:
     """Level, one-line message and key/values for the driver's DiagnosticStatus; ``now`` on the link clock."""
     values: list[tuple[str, str]] = [("lifecycle_state", lifecycle_state)]
@@ -70,12 +75,13 @@ def driver_report(
         else:
             level, message = Level.OK, f"{lifecycle_state}, connected"
         hello = snapshot.hello
+        connected = snapshot.state == ConnectionState.CONNECTED
         values += [
             ("connection", snapshot.state.value),
             ("firmware_version", hello.firmware_version_text if hello else ""),
             ("protocol_version", str(hello.protocol_version) if hello else ""),
             ("microsteps_per_rev", str(hello.microsteps_per_rev) if hello else ""),
-            ("motors_enabled", str(bool(status and status.enabled)).lower()),
+            ("motors_enabled", str(bool(connected and status and status.enabled)).lower()),
             ("last_ack_age_s", "" if ack_age is None else f"{ack_age:.4f}"),
             ("crc_errors_host", str(snapshot.host_crc_errors)),
             ("crc_errors_device", str(status.crc_errors) if status else ""),
@@ -99,6 +105,7 @@ def driver_report(
             for key, count in sorted(snapshot.counters.failures_by_reason.items())
         ]
     values += [
+        ("configure_failures", str(configure_failures)),
         ("commands_received", str(commands.received)),
         ("commands_accepted", str(commands.accepted)),
         ("commands_refused", str(commands.refused_total)),
@@ -106,3 +113,33 @@ def driver_report(
     values += [(f"refused_{category}", str(count)) for category, count in commands.refused.items()]
     values.append(("last_refusal", commands.last_refusal))
     return Report(level, message, values)
+
+
+class RetryLog:
+    """Which failures of a retried action to log: the first at once, then at most one per ``interval`` s.
+
+    ``failed(reason, now)`` returns the line to log (the reason, with the attempts failed since the previous
+    line) or None to stay quiet; ``succeeded()`` returns how many attempts failed before and starts afresh.
+    """
+
+    def __init__(self, interval: float = 10.0) -> None:
+        self.interval = interval
+        self.failures = 0
+        self._unreported = 0
+        self._last_line: float | None = None
+
+    def failed(self, reason: str, now: float) -> str | None:
+        self.failures += 1
+        if self._last_line is not None and now - self._last_line < self.interval:
+            self._unreported += 1
+            return None
+        line = reason
+        if self._unreported:
+            line += f" ({self._unreported + 1} attempts failed in the last {now - self._last_line:.0f} s)"
+        self._last_line, self._unreported = now, 0
+        return line
+
+    def succeeded(self) -> int:
+        failures = self.failures
+        self.failures, self._unreported, self._last_line = 0, 0, None
+        return failures
