@@ -100,6 +100,7 @@ class TrackerNode(Node):
             "refused_camera_info": 0,
             "no_camera_info": 0,
             "tracking_errors": 0,
+            "duplicate_frames": 0,
             "debug_images": 0,
         }
         self.last_errors: dict[str, str] = {}  # counter -> the last message that incremented it
@@ -108,6 +109,7 @@ class TrackerNode(Node):
         self.window = deque(maxlen=100)  # 1 if both bodies were found in a frame
         self.last_tracked_wall = None
         self.last_result = None
+        self.last_stamp_ns: int | None = None  # stamp of the last image processed
 
         self.joint_pub = self.create_publisher(JointState, "/wrist/joint_states", 10)
         self.markers_pub = self.create_publisher(ArucoMarkers, "/aruco/markers", 10)
@@ -119,6 +121,9 @@ class TrackerNode(Node):
         self.create_subscription(Image, "/camera/image_raw", self._on_image, qos_profile_sensor_data)
         self.diagnostics_timer = self.create_timer(
             self._values["diagnostics_period"], self._publish_diagnostics
+        )
+        self.get_logger().info(
+            "tracking the wrist's marker bodies in /camera/image_raw; waiting for /camera/camera_info and images"
         )
 
     # -- parameters ---------------------------------------------------------------------------------------
@@ -185,14 +190,20 @@ class TrackerNode(Node):
                 f"{self.camera.width}x{self.camera.height}",
             )
             return
-        stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+        stamp_ns = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+        if stamp_ns == self.last_stamp_ns:
+            # The same frame again (a publisher re-sending what it thinks was lost): processed once only, so
+            # the filter sees each image once.
+            self.counts["duplicate_frames"] += 1
+            return
+        self.last_stamp_ns = stamp_ns
         try:
-            result = self.tracker.process(gray, stamp, self.camera)
+            result = self.tracker.process(gray, stamp_ns * 1e-9, self.camera)
         except (cv2.error, ValueError, np.linalg.LinAlgError) as error:
             # OpenCV or the solver failing on an odd frame must not take the node down: count it, go on
             self._refuse("tracking_errors", f"tracking failed on an image: {error}")
+            self._publish_markers(message.header, None)  # the frame was handled: no markers from it
             return
-        self._publish_markers(message.header, result)
         tracked = result.angles is not None
         self.window.append(1 if tracked else 0)
         if tracked:
@@ -205,6 +216,10 @@ class TrackerNode(Node):
             joint_state.velocity = [float(value) for value in result.rates]
             self.joint_pub.publish(joint_state)
             self.reprojection.append(max(body.reprojection_error for body in result.bodies.values()))
+        # After the joint state, always: the simulated rig's lockstep takes /aruco/markers as the frame's
+        # acknowledgement, and publishing is synchronous, so the joint state is on its way to every
+        # subscriber before the markers (and the /clock they release) are.
+        self._publish_markers(message.header, result)
         self.last_result = result
         if self.debug_pub.get_subscription_count() > 0:
             self._publish_debug(message.header, pixels, message.encoding, result)
@@ -220,7 +235,7 @@ class TrackerNode(Node):
         message = ArucoMarkers()
         message.header.stamp = header.stamp
         message.header.frame_id = header.frame_id or self.camera.frame_id
-        for marker in result.markers:
+        for marker in result.markers if result is not None else ():
             pose = Pose()
             pose.position.x, pose.position.y, pose.position.z = (float(v) for v in marker.T_cam_marker[:3, 3])
             x, y, z, w = quaternion_from_rotation(marker.T_cam_marker[:3, :3])

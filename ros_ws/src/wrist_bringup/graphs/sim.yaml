@@ -28,7 +28,8 @@ nodes:
       tendon_compliance: 0.000333333333
       max_speed: 6.0
       # The emulated Arduino answers from a thread of the sim process, which shares two cores with the whole
-      # graph: give its replies more slack than the real board's before the link counts as lost.
+      # graph: give its replies more slack than the real board's before the link counts as lost (wall time:
+      # the serial link is real even on the simulated rig; its watchdog and staleness run on sim time).
       reply_timeout: 0.1
       max_retries: 5
   - name: aruco_tracker

@@ -38,6 +38,7 @@ class ControllerNode(Node):
         self.counters = {"references_accepted": 0, "references_refused": 0, "joint_states_refused": 0}
         self.last_problem = ""
         self.last_result = None
+        self.feedback_stamp = None  # builtin_interfaces/Time of the latest joint state
 
         self.command_publisher = self.create_publisher(TendonCommand, "/wrist/tendon_command", 10)
         self.state_publisher = self.create_publisher(ControllerState, "/wrist/controller_state", 10)
@@ -47,6 +48,11 @@ class ControllerNode(Node):
         self.create_service(SetBool, "~/hold", self.on_hold)
         self.create_timer(1.0 / self.parameters["rate"], self.on_control_timer)
         self.create_timer(1.0, self.publish_diagnostics)
+        clock = "sim time (/clock)" if self.get_parameter("use_sim_time").value else "the wall clock"
+        self.get_logger().info(
+            f"{self.loop.mode} at {self.parameters['rate']:g} Hz on {clock}; waiting for /wrist/joint_states "
+            "(then holding the first measured pose) and a /wrist/reference"
+        )
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -90,7 +96,11 @@ class ControllerNode(Node):
                 "joint_states_refused", "/wrist/joint_states: positions and velocities must be finite"
             )
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
-        self.loop.update_feedback(stamp if stamp > 0.0 else self.now(), angles, rates)
+        if stamp > 0.0:
+            self.feedback_stamp = message.header.stamp
+        else:
+            stamp, self.feedback_stamp = self.now(), self.get_clock().now().to_msg()
+        self.loop.update_feedback(stamp, angles, rates)
 
     def on_reference(self, message: JointTrajectory) -> None:
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
@@ -121,32 +131,38 @@ class ControllerNode(Node):
         now = self.get_clock().now()
         result = self.loop.step(now.nanoseconds * 1e-9)
         self.last_result = result
-        if result.output is None:
-            return
-        command = TendonCommand(
-            names=self.tendon_names,
-            tensions=result.output.tensions.tolist(),
-            lengths=result.output.lengths.tolist(),
-        )
-        command.header.stamp = now.to_msg()
-        command.header.frame_id = "wrist_base"
-        self.command_publisher.publish(command)
-        desired, measured = result.desired, result.measured
-        state = ControllerState(
-            mode=result.mode,
-            joint_names=list(JOINT_NAMES),
-            desired_positions=desired[0].tolist(),
-            desired_velocities=desired[1].tolist(),
-            desired_accelerations=desired[2].tolist(),
-            measured_positions=measured[0].tolist(),
-            measured_velocities=measured[1].tolist(),
-            position_errors=(desired[0] - measured[0]).tolist(),
-            velocity_errors=(desired[1] - measured[1]).tolist(),
-            generalized_forces=result.output.generalized_force.tolist(),
-            tendon_names=self.tendon_names,
-            tensions=result.output.tensions.tolist(),
-        )
-        state.header = command.header
+        stamp = now.to_msg()
+        if result.output is not None:
+            command = TendonCommand(
+                names=self.tendon_names,
+                tensions=result.output.tensions.tolist(),
+                lengths=result.output.lengths.tolist(),
+            )
+            command.header.stamp = stamp
+            command.header.frame_id = "wrist_base"
+            self.command_publisher.publish(command)
+        # The state goes out at every tick, commanding or not (the simulated rig's lockstep waits for it).
+        state = ControllerState(mode=result.mode, joint_names=list(JOINT_NAMES))
+        state.header.stamp = stamp
+        state.header.frame_id = "wrist_base"
+        if result.measured is not None and self.feedback_stamp is not None:
+            state.feedback_stamp = self.feedback_stamp
+        if result.desired is not None:
+            desired = result.desired
+            state.desired_positions = desired[0].tolist()
+            state.desired_velocities = desired[1].tolist()
+            state.desired_accelerations = desired[2].tolist()
+        if result.measured is not None:
+            measured = result.measured
+            state.measured_positions = measured[0].tolist()
+            state.measured_velocities = measured[1].tolist()
+            if result.desired is not None:
+                state.position_errors = (result.desired[0] - measured[0]).tolist()
+                state.velocity_errors = (result.desired[1] - measured[1]).tolist()
+        if result.output is not None:
+            state.generalized_forces = result.output.generalized_force.tolist()
+            state.tendon_names = self.tendon_names
+            state.tensions = result.output.tensions.tolist()
         self.state_publisher.publish(state)
 
     def publish_diagnostics(self) -> None:

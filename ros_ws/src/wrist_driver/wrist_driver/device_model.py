@@ -58,6 +58,11 @@ class DeviceModel:
         self._last_request: tuple[int, int] | None = None
         self._last_reply: Frame | None = None
 
+    @property
+    def last_request(self) -> tuple[int, int] | None:
+        """(msg_type, seq) of the last request executed: a frame with the same key is a retry."""
+        return self._last_request
+
     # -- requests -------------------------------------------------------------------------------
     def handle(self, frame: Frame, now_ms: int) -> Frame:
         """Answer one CRC-valid request frame; every request gets exactly one reply with its seq."""

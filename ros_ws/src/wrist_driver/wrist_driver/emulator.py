@@ -20,14 +20,20 @@ API (the simulated rig, wrist_sim, uses exactly this)::
     emulator.targets, emulator.moving, emulator.enabled, emulator.handshaken
     emulator.watchdog_tripped, emulator.watchdog_trips, emulator.crc_errors, emulator.frames_received
     emulator.step(dt)             # autostep=False only: advance the motion by dt seconds (whole ms carried)
+    emulator.targets_received     # SET_TARGETS requests executed (retries not counted): a lockstep's "reached"
+    emulator.last_frame_ms        # device time (ms, on `clock`) of the last valid frame (feeds the watchdog)
+    emulator.on_frames = f        # f() is called on the I/O thread after each batch of frames was handled
+    emulator.target_delay = d     # autostep=False only: received targets take effect d s (of step() time)
+                                  # later, the transport and firmware latency of a simulated rig
     emulator.faults = Faults(...) # garbage, drop, corrupt and late-reply probabilities (see Faults)
     emulator.inject_garbage(n)    # write n random non-frame bytes to the host now
     emulator.reset()              # firmware reset mid-run: handshake, enable and step counters lost
     emulator.unplug() / emulator.replug(reset=True)   # the USB device vanishes and comes back
     emulator.stop()               # ends the thread, closes the pty, removes the link
 
-The watchdog and the uptime always run on the wall clock (the serial link is real time even when the rig
-runs on simulated time); motion runs on the wall clock with ``autostep=True`` or only through ``step(dt)``.
+The watchdog and the uptime run on ``clock``: the wall clock by default, the rig's simulated time when a
+simulated rig passes its own (then the watchdog measures host silence in sim time, as the loop sees it);
+motion runs on the wall clock with ``autostep=True`` or only through ``step(dt)``.
 All properties are thread-safe snapshots.
 """
 
@@ -50,6 +56,7 @@ import numpy as np
 
 from wrist_driver.device_model import DeviceConfig, DeviceModel
 from wrist_driver.framing import Frame, FrameParser, encode_frame
+from wrist_driver.messages import MsgType
 from wrist_driver.stepper import PLAN_HZ
 
 
@@ -109,6 +116,11 @@ class DeviceEmulator:
         self._thread: threading.Thread | None = None
         self._running = threading.Event()
         self.faults = Faults()
+        self.target_delay = 0.0
+        self.on_frames: Callable[[], None] | None = None  # called (on the I/O thread) after frames were handled
+        self._step_time = 0.0  # s of motion advanced through step(dt)
+        self._delayed_targets: list[tuple[float, list[int]]] = []  # (step time due, targets)
+        self.targets_received = 0
         self.frames_received = 0
         self.replies_sent = 0
         self.resets = 0
@@ -205,6 +217,11 @@ class DeviceEmulator:
             return self._device.crc_errors
 
     @property
+    def last_frame_ms(self) -> int:
+        with self._lock:
+            return self._device.last_valid_ms
+
+    @property
     def plugged(self) -> bool:
         with self._lock:
             return self._master is not None
@@ -221,7 +238,13 @@ class DeviceEmulator:
             ticks = int(self._manual_carry)
             self._manual_carry -= ticks
             for _ in range(ticks):
+                self._step_time += 1.0 / PLAN_HZ
+                while self._delayed_targets and self._delayed_targets[0][0] <= self._step_time + 1e-9:
+                    _, targets = self._delayed_targets.pop(0)
+                    for channel, target in zip(self._device.channels, targets, strict=True):
+                        channel.target = target
                 self._device.plan_tick()
+            self._device.check_watchdog(self._now_ms())
 
     # -- faults ---------------------------------------------------------------------------------
     def inject_garbage(self, count: int = 16) -> None:
@@ -296,8 +319,11 @@ class DeviceEmulator:
             if master is None:
                 time.sleep(0.002)
             else:
+                # Motion on the wall clock and held-back replies need the 1 ms tick; a manually stepped device
+                # only has to answer, and its watchdog is checked as step() advances its time.
+                wait = 0.001 if self._autostep or self._pending else 0.02
                 try:
-                    readable, _, _ = select.select([master], [], [], 0.001)
+                    readable, _, _ = select.select([master], [], [], wait)
                 except (OSError, ValueError):
                     readable = []
                 if readable:
@@ -307,6 +333,8 @@ class DeviceEmulator:
                         data = b""
                     if data:
                         self._receive(data)
+                        if self.on_frames is not None:
+                            self.on_frames()
             self._tick()
 
     def _receive(self, data: bytes) -> None:
@@ -321,7 +349,25 @@ class DeviceEmulator:
                 self.frames_received += 1
                 if self.faults.ignore_requests:
                     continue
-                self._reply(self._device.handle(frame, self._now_ms()))
+                self._reply(self._handle(frame))
+
+    def _handle(self, frame: Frame) -> Frame:
+        """The device's answer to one frame; counts new SET_TARGETS and delays their effect by target_delay."""
+        device = self._device
+        new_targets = frame.msg_type == MsgType.SET_TARGETS and device.last_request != (
+            frame.msg_type,
+            frame.seq,
+        )
+        before = [c.target for c in device.channels]
+        reply = device.handle(frame, self._now_ms())
+        if new_targets and reply.msg_type == MsgType.ACK:
+            self.targets_received += 1
+            if self.target_delay > 0.0 and not self._autostep:
+                after = [c.target for c in device.channels]
+                for channel, target in zip(device.channels, before, strict=True):
+                    channel.target = target
+                self._delayed_targets.append((self._step_time + self.target_delay, after))
+        return reply
 
     def _reply(self, reply: Frame) -> None:
         faults = self.faults

@@ -1,7 +1,11 @@
-# State of the wrist controller at one control step.
+# State of the wrist controller at one control step, published at every step (its rate), from the start.
+# header.stamp is the control instant; a tendon command with the same stamp was published just before
+# this message exactly when `tensions` is not empty.
 std_msgs/Header header
 # "computed_torque", "pid", "hold" or "disabled".
 string mode
+# Stamp of the joint state (its camera image) this step used; zero when there was none.
+builtin_interfaces/Time feedback_stamp
 # wrist_flexion, wrist_deviation.
 string[] joint_names
 float64[] desired_positions       # rad

@@ -24,7 +24,30 @@ wrist_sim:
     noise_sigma: 2.0
     # Seed of the camera noise.
     seed: 0
-    # Watchdog of the emulated firmware (s): it disables the motors when no valid frame arrived for this long.
-    # The real board's is 0.2 s on its own CPU; the emulator shares two cores with the whole graph, and a
-    # scheduling hiccup there is not a host that went quiet, so the sim allows more.
-    firmware_watchdog: 0.5
+    # Lockstep: /clock advances only when the tracker has handled each frame, the controller each tick and
+    # the driver each command (wrist_sim/lockstep.py has the cycle). Off: the rig free-runs on its pacing.
+    lockstep: true
+    # Wall time a node in the loop may take to answer before the rig names it in an ERROR (log and
+    # /diagnostics) and goes on without it; wall time between errors naming what is missing at start.
+    lockstep_timeout: 10.0
+    startup_timeout: 60.0
+    # Wall time before a frame or a /clock message that may have been lost (sensor-data QoS) is sent again.
+    resend_period: 0.5
+    # Hold /clock at 0 after start until ~/pause is called with false (a client can set up first).
+    start_paused: false
+    # The loop's delays, in sim time, whole numbers of steps. Exposure -> image on the wire (readout, camera
+    # driver, transport); image -> joint state (the tracker's compute on the rig: the tracker computes in
+    # zero sim time, so this is applied before it, by releasing the image later); a command -> its targets
+    # in force at the device (DDS, 115200 Bd serial, the firmware's 1 kHz planner).
+    camera_latency: 0.035
+    tracking_latency: 0.015
+    command_latency: 0.005
+    # The controller's period (1 / wrist_controller's rate): the ticks the lockstep waits for.
+    control_period: 0.01
+    # Sim time between /clock messages (whole steps; it must divide control_period). The plant steps every
+    # `step`; the nodes only need the clock when they can act, and each /clock wakes every node.
+    clock_period: 0.01
+    # Watchdog of the emulated firmware (s of sim time, like the real board's 200 ms on its own clock): it
+    # disables the motors when no valid frame arrived for this long. The lockstep never lets sim time run past
+    # it without a frame from the host, so it trips only when the host is really gone.
+    firmware_watchdog: 0.2

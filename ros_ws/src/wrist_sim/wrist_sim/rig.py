@@ -5,7 +5,11 @@ One :meth:`SimulatedRig.step` advances the whole rig by dt of simulated time:
     emulated firmware  — steps its motors toward the targets the real driver sent over the pty
     motor shafts θ     = shaft steps · 2π / (microsteps per revolution) · direction
     plant (GVS model)  — tendon tensions from the tendons' elasticity at (q, θ), then eq. 12 integrated
-    camera             — on its own period, an image of the markers at the plant's true wrist angles
+
+and :meth:`SimulatedRig.render` is the camera's image of the markers where the plant is now. When frames
+are exposed and released, and what the rig waits for, is the lockstep's business (wrist_sim.lockstep). The
+firmware emulator's watchdog and uptime run on the rig's simulated time, so they measure what the loop
+sees, not how busy the machine is.
 
 The driver's tendon↔motor mapping must describe this rig for the loop to be right:
 :meth:`SimulatedRig.driver_mapping` gives the values (spool radius, zero lengths at the pretension,
@@ -41,7 +45,10 @@ class RigConfig:
     motor_directions: tuple[int, ...] = (1, 1, 1, 1)  # +1: positive steps reel the tendon in
     noise_sigma: float = 2.0  # grey levels of camera noise
     seed: int = 0
-    firmware_watchdog: float = 0.2  # s without a valid frame before the emulated firmware disables the motors
+    firmware_watchdog: float = (
+        0.2  # s (sim) without a valid frame before the emulated firmware disables the motors
+    )
+    command_latency: float = 0.0  # s (sim) from targets received by the emulated firmware to targets in force
 
 
 class SimulatedRig:
@@ -58,19 +65,27 @@ class SimulatedRig:
         self.nominal_model = nominal = WristModel.from_yaml(config.wrist_config)
         self.plant = WristPlant.from_yaml(config.wrist_config, mismatch=config.mismatch, dt=config.dt)
         self.nominal_parameters = PlantParameters.from_wrist(nominal)
+        if config.command_latency < 0.0:
+            raise ValueError(f"command_latency must be >= 0 s, got {config.command_latency}")
+        self.steps = 0
         self.device_config = DeviceConfig(watchdog_ms=round(config.firmware_watchdog * 1000))
-        self.emulator = DeviceEmulator(config.link_path, autostep=False, config=self.device_config)
+        self.emulator = DeviceEmulator(
+            config.link_path, autostep=False, config=self.device_config, clock=lambda: self.time
+        )
+        self.emulator.target_delay = config.command_latency
         layout = load_layout(config.layout_path or default_layout_path())
         self.renderer = MarkerRenderer(layout, options=RenderOptions(noise_sigma=config.noise_sigma))
         self.rng = np.random.default_rng(config.seed)
-        self.camera_period = 1.0 / config.camera_rate
-        self.next_frame_time = 0.0
         self.directions = np.asarray(config.motor_directions, dtype=float)
-        self.steps = 0
+
+    @property
+    def time_ns(self) -> int:
+        """Simulated time (ns): whole steps, so stamps and the clock never drift from the step count."""
+        return self.steps * round(self.config.dt * 1e9)
 
     @property
     def time(self) -> float:
-        return self.plant.t
+        return self.time_ns * 1e-9
 
     def start(self) -> SimulatedRig:
         if self.config.link_path:
@@ -90,28 +105,29 @@ class SimulatedRig:
         steps = np.asarray(self.emulator.shaft_steps, dtype=float)
         return self.directions * steps * (2.0 * np.pi / self.device_config.microsteps_per_rev)
 
-    def step(self) -> bool:
-        """Advance the rig by one dt; True when a camera frame is due (call :meth:`render`)."""
+    def step(self) -> None:
+        """Advance the firmware's motion and the plant by one dt."""
         dt = self.config.dt
         self.emulator.step(dt)
         self.plant.step(dt, motor_targets=self.motor_angles())
         self.steps += 1
-        if self.plant.t + 1e-12 >= self.next_frame_time:
-            self.next_frame_time += self.camera_period
-            return True
-        return False
 
     def true_angles(self) -> tuple[np.ndarray, np.ndarray]:
         """(wrist_flexion, wrist_deviation) in rad and their rates in rad/s, from the plant."""
         return np.array(self.plant.angles()), np.array(self.plant.angle_rates())
 
-    def render(self) -> np.ndarray:
-        """The camera image of the wrist as it is now (uint8, mono8): the markers where the GVS plant's
-        tip and discs really are (its shape, compression included, not a constant-curvature stand-in)."""
+    def camera_pose(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """What the camera sees now: the GVS plant's true tip pose and disc poses (4x4, m), copied, so that
+        the image can be rendered later (or on another thread) as it was exposed now."""
         q = self.plant.q
-        return self.renderer.render_pose(
-            self.plant.tip_pose(), list(self.plant.model.disc_poses(q)), rng=self.rng
-        )
+        return np.array(self.plant.tip_pose()), [np.array(T) for T in self.plant.model.disc_poses(q)]
+
+    def render(self, pose: tuple[np.ndarray, list[np.ndarray]] | None = None) -> np.ndarray:
+        """The camera image (uint8, mono8) of ``pose`` (default: the wrist as it is now): the markers where
+        the GVS plant's tip and discs really are (its shape, compression included, not a constant-curvature
+        stand-in). The camera noise is drawn from the rig's seeded generator, one image after another."""
+        tip, discs = pose if pose is not None else self.camera_pose()
+        return self.renderer.render_pose(tip, discs, rng=self.rng)
 
     def driver_mapping(self) -> dict[str, object]:
         """Driver parameters (wrist_driver's names) that describe this rig's nominal transmission."""

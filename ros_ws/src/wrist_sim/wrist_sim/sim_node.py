@@ -1,23 +1,38 @@
-"""wrist_sim sim_node: the simulated rig: the Arduino emulated on a pty, the camera rendered, and /clock."""
+"""wrist_sim sim_node: the simulated rig: the Arduino emulated on a pty, the camera rendered, and /clock.
+
+With ``lockstep`` (the default) /clock advances only when the nodes in the loop have handled what the rig
+gave them (wrist_sim.lockstep has the cycle): the tracker each frame, the controller each tick, the driver
+each command. The loop's delays are the sim parameters camera_latency, tracking_latency and
+command_latency, in sim time, so a run gives the same numbers on a quiet or a busy machine and at any
+real_time_factor. Without lockstep the rig free-runs on its pacing alone (nothing in it waits).
+
+Services  ~/pause (std_srvs/SetBool): true stops /clock at the next step boundary (answered "pausing" until
+          it has, then "paused at <sec>.<nanosec> s"), false lets it run; start_paused holds it at 0.
+"""
 
 from __future__ import annotations
 
 import threading
+import time
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_srvs.srv import SetBool
 
 from aruco_tracker.camera_info import camera_info_fields
 from aruco_tracker.image_conversion import array_to_image
 from wrist_control.ros_parameters import declare, package_defaults
+from wrist_interfaces.msg import ArucoMarkers, ControllerState
+from wrist_sim.lockstep import LockstepMonitor, LoopTiming, Schedule
 from wrist_sim.parameters import SPECS
 from wrist_sim.rig import RigConfig, SimulatedRig
 from wrist_sim.sim_clock import SimClock
@@ -25,37 +40,59 @@ from wrist_sim.sim_clock import SimClock
 JOINT_NAMES = ["wrist_flexion", "wrist_deviation"]
 
 
+def _ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _stamp(nanoseconds: int):
+    from builtin_interfaces.msg import Time
+
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
 class SimNode(Node):
     def __init__(self) -> None:
         super().__init__("wrist_sim")
-        self.parameters = declare(
+        self.parameters = p = declare(
             self, SPECS, package_defaults("wrist_sim", "wrist_sim", SPECS), on_change=self.on_parameter_change
         )
+        self.timing = LoopTiming(
+            step=p["step"],
+            camera_rate=p["camera_rate"],
+            camera_latency=p["camera_latency"],
+            tracking_latency=p["tracking_latency"],
+            command_latency=p["command_latency"],
+            control_period=p["control_period"],
+            clock_period=p["clock_period"],
+        )
         mismatch = {}
-        if self.parameters["spring_rate_factor"] != 1.0:
-            mismatch["springs.rate"] = self.parameters["spring_rate_factor"]
-        if self.parameters["hand_mass_factor"] != 1.0:
-            mismatch["hand.mass"] = self.parameters["hand_mass_factor"]
+        if p["spring_rate_factor"] != 1.0:
+            mismatch["springs.rate"] = p["spring_rate_factor"]
+        if p["hand_mass_factor"] != 1.0:
+            mismatch["hand.mass"] = p["hand_mass_factor"]
         self.rig = SimulatedRig(
             RigConfig(
-                dt=self.parameters["step"],
-                camera_rate=self.parameters["camera_rate"],
-                link_path=self.parameters["link_path"],
-                wrist_config=self.parameters["wrist_config"] or None,
-                layout_path=self.parameters["layout"] or None,
+                dt=p["step"],
+                camera_rate=p["camera_rate"],
+                link_path=p["link_path"],
+                wrist_config=p["wrist_config"] or None,
+                layout_path=p["layout"] or None,
                 mismatch=mismatch,
-                noise_sigma=self.parameters["noise_sigma"],
-                seed=self.parameters["seed"],
-                firmware_watchdog=self.parameters["firmware_watchdog"],
+                noise_sigma=p["noise_sigma"],
+                seed=p["seed"],
+                firmware_watchdog=p["firmware_watchdog"],
+                command_latency=p["command_latency"],
             )
         ).start()
-        self.clock_state = SimClock(
-            step=self.parameters["step"], real_time_factor=self.parameters["real_time_factor"]
+        self.schedule = Schedule(self.timing)
+        self.renderer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="wrist-sim-camera")
+        self.clock_state = SimClock(step=p["step"], real_time_factor=p["real_time_factor"])
+        self.monitor = LockstepMonitor(
+            timeout=p["lockstep_timeout"],
+            resend_period=p["resend_period"],
+            log_error=lambda message: self.get_logger().error(message),
         )
-        self.get_logger().info(
-            f"emulated Arduino on {self.rig.port}; the driver's mapping for this rig: "
-            f"{self.rig.driver_mapping()}"
-        )
+        self.rig.emulator.on_frames = self.monitor.notify
         self.camera_info = CameraInfo(**camera_info_fields(self.rig.renderer.camera))
         self.camera_info.header.frame_id = self.rig.renderer.camera.frame_id or "camera_optical_frame"
 
@@ -64,45 +101,240 @@ class SimNode(Node):
         self.info_publisher = self.create_publisher(
             CameraInfo, "/camera/camera_info", qos_profile_sensor_data
         )
-        self.truth_publisher = self.create_publisher(JointState, "/sim/ground_truth", 10)
+        self.truth_publisher = self.create_publisher(JointState, "/sim/ground_truth", 100)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        # Diagnostics pace with the wall: the sim node itself never runs on sim time.
+
+        # Acknowledgements of the loop, received on the executor's threads, read by the rig's thread.
+        self._acknowledged_frames: set[int] = set()  # image stamps (ns) the tracker has handled
+        self._controller_states: dict[int, tuple[bool, int]] = {}  # tick (ns) -> (commanded, feedback ns)
+        self._latest_joint_state = 0  # stamp (ns) of the newest /wrist/joint_states seen
+        self.feedback_races = 0  # ticks that did not use the newest joint state released before them
+        # Joint states first: the executor serves ready subscriptions in creation order, and the tracker
+        # publishes a frame's joint state before its markers.
+        self.create_subscription(JointState, "/wrist/joint_states", self.on_joint_state, 50)
+        self.create_subscription(ArucoMarkers, "/aruco/markers", self.on_markers, 50)
+        self.create_subscription(
+            ControllerState,
+            "/wrist/controller_state",
+            self.on_controller_state,
+            50,
+        )
+        self._states_lock = threading.Lock()
+        self._pause_requested = p["start_paused"]
+        self._paused = threading.Event()
+        self._resume = threading.Event()
+        self.create_service(SetBool, "~/pause", self.on_pause)
+        # Diagnostics pace with the wall: a stopped /clock must still show.
         self.create_timer(
-            self.parameters["diagnostics_period"],
+            p["diagnostics_period"],
             self.publish_diagnostics,
             clock=Clock(clock_type=ClockType.STEADY_TIME),
         )
         self.failure = ""
+        self.phase = "starting"
         self._stop = threading.Event()
-        self._loop = threading.Thread(target=self.run, daemon=True)
+        self._loop = threading.Thread(target=self.run, name="wrist-sim-rig", daemon=True)
         self._loop.start()
+        loop = (
+            "lockstep with the tracker, the controller and the driver"
+            if p["lockstep"]
+            else "free-running (no lockstep)"
+        )
+        self.get_logger().info(
+            f"simulated rig on {self.rig.port}, {loop}; real_time_factor {p['real_time_factor']:g}; "
+            f"latencies camera {self.timing.camera_latency:g} s + tracking {self.timing.tracking_latency:g} s, "
+            f"command {self.timing.command_latency:g} s; waiting for the driver to enable the motors"
+        )
 
+    # -- parameters and services ----------------------------------------------------------------------
     def on_parameter_change(self, name: str, value) -> None:
         if name == "real_time_factor":
             self.clock_state.real_time_factor = value
             self.clock_state.restart_pacing()
 
+    def on_pause(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        """Pause (true) or run (false). A pause takes effect at the next step boundary: until it has, the
+        answer is "pausing"; call again (it is idempotent) until it says "paused at <sec>.<nanosec> s"."""
+        response.success = True
+        if not request.data:
+            self._pause_requested = False
+            self._resume.set()
+            response.message = "running"
+            return response
+        self._resume.clear()
+        self._pause_requested = True
+        if self._paused.is_set():
+            ns = self.rig.time_ns
+            response.message = f"paused at {ns // 1_000_000_000}.{ns % 1_000_000_000:09d} s"
+        else:
+            response.message = f"pausing ({self.phase})"
+        return response
+
+    # -- acknowledgements ----------------------------------------------------------------------------
+    def on_markers(self, message: ArucoMarkers) -> None:
+        self._acknowledged_frames.add(_ns(message.header.stamp))
+        self.monitor.notify()
+
+    def on_joint_state(self, message: JointState) -> None:
+        self._latest_joint_state = max(self._latest_joint_state, _ns(message.header.stamp))
+
+    def on_controller_state(self, message: ControllerState) -> None:
+        with self._states_lock:
+            self._controller_states[_ns(message.header.stamp)] = (
+                len(message.tensions) > 0,
+                _ns(message.feedback_stamp),
+            )
+        self.monitor.notify()
+
+    def _publishers_of(self, topic: str, fallback: str) -> str:
+        names = sorted({info.node_name for info in self.get_publishers_info_by_topic(topic)})
+        return ", ".join(names) or f"{fallback} (no publisher on {topic})"
+
+    # -- the rig's loop ------------------------------------------------------------------------------
     def run(self) -> None:
         try:
-            while not self._stop.is_set() and rclpy.ok(context=self.context):
-                frame_due = self.rig.step()
-                self.clock_state.advance()
-                stamp = self.stamp()
-                self.clock_publisher.publish(ClockMsg(clock=stamp))
-                if frame_due:
-                    self.publish_frame(stamp)
-                self._stop.wait(self.clock_state.wall_delay())
-        except Exception as error:
-            if rclpy.ok(context=self.context):
+            if self.parameters["lockstep"]:
+                self.wait_for_the_loop()
+            self.phase = "running"
+            self.loop()
+        except Exception as error:  # the rig's thread must not die silently: say why, on /diagnostics too
+            if rclpy.ok(context=self.context) and not self._stop.is_set():
                 self.failure = f"{type(error).__name__}: {error}"
                 self.get_logger().error(f"the simulated rig stopped: {self.failure}")
 
-    def stamp(self):
-        sec, nanosec = SimClock.to_stamp(self.rig.time)
-        return Time(seconds=sec, nanoseconds=nanosec).to_msg()
+    def wait_for_the_loop(self) -> None:
+        """Hold the clock at 0 until the driver has enabled the motors and the tracker and controller are up."""
+        emulator = self.rig.emulator
+        timeout = self.parameters["startup_timeout"]
+        checks = (
+            ("driver", "enable the motors of the emulated Arduino", lambda: emulator.enabled, None),
+            (
+                "tracker",
+                "subscribe to /camera/image_raw",
+                lambda: self.image_publisher.get_subscription_count() > 0,
+                "/aruco/markers",
+            ),
+            (
+                "controller",
+                "publish /wrist/controller_state and subscribe to /clock",
+                lambda: (
+                    self.count_publishers("/wrist/controller_state") > 0
+                    and self.clock_publisher.get_subscription_count() > 0
+                ),
+                "/wrist/controller_state",
+            ),
+        )
+        for role, what, done, topic in checks:
+            while not self._stop.is_set():
+                who = (lambda t=topic, r=role: self._publishers_of(t, r)) if topic else None
+                if self.monitor.wait(role, what, done, resend=self.publish_clock, timeout=timeout, who=who):
+                    break
+        self.publish_clock()
 
-    def publish_frame(self, stamp) -> None:
-        fields = array_to_image(self.rig.render(), "mono8")
+    def publish_clock(self) -> None:
+        self.clock_publisher.publish(ClockMsg(clock=_stamp(self.rig.time_ns)))
+
+    def loop(self) -> None:
+        lockstep = self.parameters["lockstep"]
+        monitor, rig, schedule = self.monitor, self.rig, self.schedule
+        releases: deque[tuple[int, int, Future]] = deque()  # (release step, stamp ns, image) exposed frames
+        commands_expected = rig.emulator.targets_received
+        watchdog_ms = self.rig.device_config.watchdog_ms
+        margin_ms = 2 * self.timing.step * 1000.0
+        self.clock_state.restart_pacing()
+        k = rig.steps
+        while not self._stop.is_set() and rclpy.ok(context=self.context):
+            t_ns = rig.time_ns
+            exposed = schedule.exposure_due(k)
+            if exposed:
+                # Rendered on a worker while the loop goes on (in order: the noise stays seeded per frame).
+                releases.append(
+                    (
+                        schedule.release_step(k),
+                        t_ns,
+                        self.renderer.submit(self.frame, rig.camera_pose(), t_ns),
+                    )
+                )
+            if exposed or schedule.clock_due(k):
+                self.publish_truth(t_ns)
+            while releases and releases[0][0] <= k:
+                _, _, rendering = releases.popleft()
+                image = rendering.result()
+                self.publish_frame(image)
+                if lockstep:
+                    stamp = _ns(image.header.stamp)
+                    monitor.wait(
+                        "tracker",
+                        f"its /aruco/markers for the frame stamped {stamp * 1e-9:.3f} s",
+                        lambda s=stamp: s in self._acknowledged_frames,
+                        resend=lambda i=image: self.publish_frame(i),
+                        who=lambda: self._publishers_of("/aruco/markers", "aruco_tracker"),
+                    )
+                    self._acknowledged_frames.discard(stamp)
+            newest_feedback = self._latest_joint_state  # the tracker published it before acknowledging
+            if schedule.clock_due(k):
+                self.publish_clock()
+            if lockstep and schedule.tick_due(k):
+                acknowledged = monitor.wait(
+                    "controller",
+                    f"its /wrist/controller_state stamped {t_ns * 1e-9:.3f} s (its tick at that sim time)",
+                    lambda t=t_ns: t in self._controller_states,
+                    resend=self.publish_clock,
+                    who=lambda: self._publishers_of("/wrist/controller_state", "wrist_controller"),
+                )
+                with self._states_lock:
+                    commanded, used = self._controller_states.pop(t_ns, (False, 0))
+                    for stale in [s for s in self._controller_states if s < t_ns]:
+                        del self._controller_states[stale]
+                if acknowledged and used < newest_feedback:
+                    self.feedback_races += 1
+                    self.get_logger().error(
+                        f"lockstep: the controller's tick at {t_ns * 1e-9:.3f} s used the joint state stamped "
+                        f"{used * 1e-9:.3f} s, not the newest ({newest_feedback * 1e-9:.3f} s): it reached the "
+                        f"controller after /clock did; this run is not reproducible ({self.feedback_races} so far)",
+                        throttle_duration_sec=5.0,
+                    )
+                if acknowledged and commanded:
+                    commands_expected += 1
+                    monitor.wait(
+                        "driver",
+                        f"the command stamped {t_ns * 1e-9:.3f} s to reach the emulated Arduino "
+                        "(refused? see the driver's /diagnostics)",
+                        lambda n=commands_expected: rig.emulator.targets_received >= n,
+                        who=lambda: self._publishers_of("/wrist/motor_state", "wrist_driver"),
+                    )
+                commands_expected = max(commands_expected, rig.emulator.targets_received)
+            if lockstep and rig.emulator.enabled:
+                next_ms = (t_ns + self.timing.step_ns) * 1e-6
+                if next_ms - rig.emulator.last_frame_ms > watchdog_ms - margin_ms:
+                    last = rig.emulator.last_frame_ms
+                    monitor.wait(
+                        "driver",
+                        "any frame (heartbeat, status poll or command) before the firmware watchdog expires",
+                        lambda ms=last: rig.emulator.last_frame_ms != ms or not rig.emulator.enabled,
+                        who=lambda: self._publishers_of("/wrist/motor_state", "wrist_driver"),
+                    )
+            self.hold_while_paused()
+            self._stop.wait(self.clock_state.wall_delay())
+            rig.step()
+            self.clock_state.advance()
+            k += 1
+
+    def hold_while_paused(self) -> None:
+        if not self._pause_requested:
+            return
+        self.phase = "paused"
+        self._paused.set()
+        while self._pause_requested and not self._stop.is_set():
+            self._resume.wait(0.1)
+        self._paused.clear()
+        self.phase = "running"
+        self.clock_state.restart_pacing()
+
+    # -- outputs -------------------------------------------------------------------------------------
+    def frame(self, pose, t_ns: int) -> Image:
+        """The camera image of the plant's true pose exposed at t_ns (stamped with it)."""
+        fields = array_to_image(self.rig.render(pose), "mono8")
         image = Image(
             height=fields.height,
             width=fields.width,
@@ -111,45 +343,73 @@ class SimNode(Node):
             step=fields.step,
             data=fields.data,
         )
-        image.header.stamp = stamp
+        image.header.stamp = _stamp(t_ns)
         image.header.frame_id = self.camera_info.header.frame_id
-        self.camera_info.header.stamp = stamp
-        self.image_publisher.publish(image)
+        return image
+
+    def publish_frame(self, image: Image) -> None:
+        self.camera_info.header.stamp = image.header.stamp
         self.info_publisher.publish(self.camera_info)
+        self.image_publisher.publish(image)
+
+    def publish_truth(self, t_ns: int) -> None:
         angles, rates = self.rig.true_angles()
         truth = JointState(name=JOINT_NAMES, position=angles.tolist(), velocity=rates.tolist())
-        truth.header.stamp = stamp
+        truth.header.stamp = _stamp(t_ns)
         truth.header.frame_id = "wrist_base"
         self.truth_publisher.publish(truth)
 
     def publish_diagnostics(self) -> None:
         emulator = self.rig.emulator
         angles, _ = self.rig.true_angles()
-        level = DiagnosticStatus.ERROR if self.failure else DiagnosticStatus.OK
+        monitor = self.monitor
+        waiting = ""
+        if monitor.waiting_since is not None and time.monotonic() - monitor.waiting_since > 1.0:
+            waiting = f"waiting {time.monotonic() - monitor.waiting_since:.1f} s for {monitor.waiting_for}"
+        last_timeouts = [p.last_timeout for p in monitor.participants.values() if p.last_timeout]
+        if self.failure:
+            level, message = DiagnosticStatus.ERROR, self.failure
+        elif monitor.timeouts:
+            level, message = DiagnosticStatus.ERROR, last_timeouts[-1]
+        elif self.feedback_races:
+            level = DiagnosticStatus.ERROR
+            message = f"{self.feedback_races} controller ticks did not use the newest joint state"
+        elif waiting and self.phase == "running":
+            level, message = DiagnosticStatus.WARN, waiting
+        else:
+            level, message = DiagnosticStatus.OK, waiting or self.phase
         values = {
             "sim_time_s": f"{self.rig.time:.3f}",
+            "phase": self.phase,
+            "lockstep": str(self.parameters["lockstep"]),
             "real_time_factor_target": f"{self.clock_state.real_time_factor:g}",
             "port": self.rig.port,
             "firmware_handshaken": str(emulator.handshaken),
             "motors_enabled": str(emulator.enabled),
             "watchdog_trips": str(emulator.watchdog_trips),
+            "targets_received": str(emulator.targets_received),
             "motor_steps": str(np.asarray(emulator.shaft_steps).tolist()),
             "true_angles_deg": str(np.round(np.rad2deg(angles), 3).tolist()),
+            "feedback_races": str(self.feedback_races),
+            **monitor.report(),
         }
         status = DiagnosticStatus(
             level=level,
             name="wrist_sim: rig",
             hardware_id="wrist_sim",
-            message=self.failure or "running",
+            message=message,
             values=[KeyValue(key=k, value=v) for k, v in values.items()],
         )
         array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_publisher.publish(array)
+        array.header.stamp = _stamp(self.rig.time_ns)
+        if rclpy.ok(context=self.context):
+            self.diagnostics_publisher.publish(array)
 
     def destroy_node(self) -> None:
         self._stop.set()
+        self.monitor.stop()
         self._loop.join(timeout=5.0)
+        self.renderer.shutdown(wait=True, cancel_futures=True)
         self.rig.stop()
         super().destroy_node()
 
@@ -157,12 +417,16 @@ class SimNode(Node):
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = None
+    # Single-threaded: rclpy's multi-threaded executor spins on the GIL and starves the rig's threads.
+    executor = SingleThreadedExecutor()
     try:
         node = SimNode()
-        rclpy.spin(node)
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
             node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
