@@ -8,6 +8,7 @@ import signal
 
 import numpy as np
 import pytest
+import yaml
 from harness import wait_until
 
 rclpy = pytest.importorskip("rclpy")
@@ -266,3 +267,188 @@ def test_zero_is_refused_with_the_reason_while_unconfigured(driver):
     response = driver.probe.call(Trigger, f"/{NODE}/zero", Trigger.Request(), timeout=20.0)
     assert not response.success
     assert "unconfigured" in response.message
+
+
+# -- robustness: invalid lifecycle requests, a lost device, shutdown, start-up logs, sim time ------------
+
+
+def lifecycle_state(probe) -> str:
+    from lifecycle_msgs.srv import GetState
+
+    return probe.call(GetState, f"/{NODE}/get_state", GetState.Request(), timeout=20.0).current_state.label
+
+
+@pytest.mark.parametrize(
+    ("steps", "invalid", "state"),
+    [
+        (
+            [Transition.TRANSITION_CONFIGURE, Transition.TRANSITION_ACTIVATE],
+            Transition.TRANSITION_CLEANUP,
+            "active",
+        ),
+        (
+            [Transition.TRANSITION_CONFIGURE, Transition.TRANSITION_ACTIVATE],
+            Transition.TRANSITION_ACTIVATE,
+            "active",
+        ),
+        ([Transition.TRANSITION_UNCONFIGURED_SHUTDOWN], Transition.TRANSITION_CONFIGURE, "finalized"),
+    ],
+    ids=["cleanup-while-active", "activate-while-active", "configure-while-finalized"],
+)
+def test_an_invalid_lifecycle_request_is_refused_and_the_driver_lives_on(driver, steps, invalid, state):
+    for step in steps:
+        assert driver.transition(step), driver.process.log()
+    assert not driver.transition(invalid)  # answered, not a crash
+    assert driver.process.alive, driver.process.log()
+    assert lifecycle_state(driver.probe) == state
+    wait_until(
+        lambda: f"is {state}" in driver.process.log() and "allowed" in driver.process.log(),
+        10.0,
+        "a log line naming the current state and the allowed transitions",
+    )
+    if state == "active":  # and it still serves valid requests
+        assert driver.transition(Transition.TRANSITION_DEACTIVATE)
+
+
+def stamp_seconds(array) -> float:
+    return array.header.stamp.sec + array.header.stamp.nanosec * 1e-9
+
+
+def test_diagnostics_keep_their_rate_while_the_device_is_gone_or_hung(launch_node, ros_node, emulator):
+    period, handshake = 0.1, 1.5
+    driver = Driver(
+        launch_node, ros_node, emulator.port, diagnostics_period=period, handshake_timeout=handshake
+    )
+    driver.activate()
+    wait_until(lambda: emulator.enabled, 10.0, "motors enabled")
+    emulator.unplug()
+    lost = driver.wait_for_level(DiagnosticStatus.ERROR)
+    assert {kv.key: kv.value for kv in lost.values}["motors_enabled"] == "false"
+    # The device comes back hung: every reconnect attempt now says HELLO for the whole handshake_timeout.
+    emulator.faults = Faults(ignore_requests=True)
+    start = ros_node.node.get_clock().now().nanoseconds * 1e-9
+    frames = emulator.frames_received
+    emulator.replug()
+
+    def window():
+        stamps = [stamp_seconds(a) for a in driver.diagnostics.snapshot() if stamp_seconds(a) >= start]
+        return stamps if stamps and stamps[-1] - start >= 2 * handshake else None
+
+    stamps = wait_until(window, 20.0, f"{2 * handshake} s of /diagnostics after the replug")
+    assert emulator.frames_received > frames + 10, "the driver was not handshaking meanwhile"
+    gaps = np.diff([start, *stamps])
+    assert gaps.max() < 4 * period, f"/diagnostics stalled for {gaps.max():.2f} s (period {period} s)"
+    status = driver.status()
+    assert status.level == DiagnosticStatus.ERROR
+    assert driver.value("motors_enabled") == "false"
+    emulator.faults = Faults()
+    driver.wait_for_level(DiagnosticStatus.OK)
+    wait_until(lambda: driver.value("motors_enabled") == "true", 10.0, "motors re-enabled")
+
+
+def launcher_with_sigint_ignored(launcher):
+    """launch_node, but the node starts with SIGINT ignored, as a background job of a non-interactive shell
+    does. SIGINT then reaches only rclpy's own handler, which shuts the context down under whatever callback
+    is running (no KeyboardInterrupt to unwind first): the shutdown race at its widest."""
+
+    def launch(package, executable, *, parameters):
+        params = launcher.workdir / f"sigint-ignored-{len(launcher.processes)}.yaml"
+        params.write_text(yaml.safe_dump({"/**": {"ros__parameters": parameters}}))
+        command = [str(launcher.executable(package, executable)), "--ros-args", "--params-file", str(params)]
+        return launcher.command(["sh", "-c", 'trap "" INT; exec "$@"', "sh", *command], executable)
+
+    return launch
+
+
+@pytest.fixture(params=["sigint-handled", "sigint-ignored"])
+def stoppable_launch(request, launcher):
+    return launcher.node if request.param == "sigint-handled" else launcher_with_sigint_ignored(launcher)
+
+
+def assert_clean_exit(driver):
+    returncode = driver.process.stop()
+    log = driver.process.log()
+    assert returncode == 0, log
+    assert "Traceback" not in log, log
+
+
+@pytest.mark.parametrize("round_", range(2))
+def test_sigint_mid_motion_exits_0_without_a_traceback_and_disables_the_motors(
+    stoppable_launch, ros_node, emulator, round_
+):
+    driver = Driver(stoppable_launch, ros_node, emulator.port, status_period=0.002, diagnostics_period=0.05)
+    driver.activate()
+    driver.send([0.09, 0.11, 0.1, 0.09, 0.11])  # about a second of motion at the speed limit
+    wait_until(lambda: emulator.moving, 10.0, "the motors moving")
+    driver.motor_state.wait_for(count=20 + 30 * round_, timeout=10.0)
+    assert emulator.moving and emulator.enabled
+    assert_clean_exit(driver)
+    assert not emulator.enabled  # the driver disabled the motors on its way out
+
+
+def test_sigterm_mid_motion_exits_0_and_disables_the_motors(launch_node, ros_node, emulator):
+    driver = Driver(launch_node, ros_node, emulator.port, status_period=0.002)
+    driver.activate()
+    driver.send([0.09, 0.11, 0.1, 0.09, 0.11])
+    wait_until(lambda: emulator.moving and emulator.enabled, 10.0, "the motors moving")
+    driver.process.popen.send_signal(signal.SIGTERM)
+    driver.process.popen.wait(timeout=20.0)
+    assert_clean_exit(driver)
+    assert not emulator.enabled
+
+
+def test_sigint_unconfigured_or_while_reconnecting_exits_0(stoppable_launch, ros_node, emulator):
+    assert_clean_exit(Driver(stoppable_launch, ros_node, emulator.port))
+    driver = Driver(stoppable_launch, ros_node, emulator.port, handshake_timeout=1.0)
+    driver.activate()
+    emulator.faults = Faults(ignore_requests=True)  # the link is lost; reconnects hang in the handshake
+    wait_until(lambda: driver.value("connection") == "disconnected", 10.0, "the link lost")
+    assert_clean_exit(driver)
+
+
+def test_a_publish_after_the_context_was_shut_down_under_the_callback_is_dropped(ros_domain, tmp_path):
+    """Deterministically, in process: what SIGINT does to a timer callback caught between two lines."""
+    from rclpy.parameter import Parameter
+
+    from wrist_driver.driver_node import DriverNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain)
+    node = DriverNode(context=context, parameter_overrides=[Parameter("port", value=str(tmp_path / "tty"))])
+    try:
+        node._publish_diagnostics()
+        context.shutdown()
+        node._publish_diagnostics()  # RCLError "publisher's context is invalid" before the fix
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_start_says_what_the_driver_waits_for(launch_node, ros_node, tmp_path):
+    driver = Driver(launch_node, ros_node, str(tmp_path / "tty-waiting"))
+    line = wait_until(
+        lambda: next((x for x in driver.process.log().splitlines() if "[INFO]" in x), None),
+        10.0,
+        "an INFO line at start",
+    )
+    assert "lifecycle" in line and "configure" in line and "tty-waiting" in line, line
+
+
+def test_autostart_waiting_for_the_port_logs_once_then_throttled(launch_node, ros_node, tmp_path):
+    port = tmp_path / "tty-later"
+    driver = Driver(
+        launch_node, ros_node, str(port), autostart=True, reconnect_period=0.05, diagnostics_period=0.05
+    )
+    wait_until(lambda: "autostart" in driver.process.log(), 10.0, "the start-up line")
+    # 40 configure failures (2 s at 50 ms) without the port
+    wait_until(lambda: int(driver.value("configure_failures") or 0) >= 40, 20.0, "40 configure failures")
+    lines = [x for x in driver.process.log().splitlines() if "tty-later" in x]
+    assert len([x for x in lines if "[ERROR]" in x or "[WARN]" in x]) == 1, "\n".join(lines)
+
+
+def test_diagnostics_run_on_the_wall_clock_under_sim_time_without_clock(launch_node, ros_node, tmp_path):
+    driver = Driver(
+        launch_node, ros_node, str(tmp_path / "tty-none"), use_sim_time=True, diagnostics_period=0.1
+    )
+    driver.diagnostics.wait_for(count=5, timeout=10.0)  # no /clock at all: sim time stands at zero
+    assert driver.status().level == DiagnosticStatus.WARN

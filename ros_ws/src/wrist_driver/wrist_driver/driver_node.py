@@ -6,12 +6,19 @@ Publishes   /wrist/motor_state (sensor_msgs/JointState of motor_1..4: shaft angl
 Lifecycle   configure: open the port and handshake (coping with the Mega's reset on open), send the limits;
             activate: enable the motors; deactivate: stop and disable them; cleanup: close the port.
             Transitions through /wrist_driver/change_state (lifecycle_msgs/srv/ChangeState), or by itself at
-            start with autostart:=true.
+            start with autostart:=true (configure retried every reconnect_period until the device answers,
+            logged once and then at most every 10 s). A request for a transition the current state does not
+            have (cleanup while active, configure when finalized) is refused (success false) with a log
+            line naming the state and the transitions it allows; the node carries on.
 Services    /wrist_driver/zero (std_srvs/Trigger): the motors' current positions become their zero
             (zero_offset_steps), e.g. after tightening the tendons by hand to zero_tension; refused while the
             motors move or the driver is unconfigured.
 The serial I/O runs in its own thread (wrist_driver.connection), which also reconnects after the device
-vanishes. Commands are validated by wrist_driver.commands; refusals are counted by category in /diagnostics.
+vanishes; the executor only reads its state, so /diagnostics keeps its rate while the device is gone. The
+/diagnostics timer runs on the steady clock: it goes on under use_sim_time when /clock stops. Commands are
+validated by wrist_driver.commands; refusals are counted by category in /diagnostics.
+On SIGINT or SIGTERM (the context shut down, maybe under a callback) the node disables the motors, closes the
+port and exits 0.
 """
 
 from __future__ import annotations
@@ -25,7 +32,9 @@ from ament_index_python.packages import get_package_share_directory
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -37,11 +46,14 @@ from wrist_driver.connection import (
     DeviceConnection,
     DeviceConnectionError,
 )
-from wrist_driver.diagnostics import CommandCounters, driver_report
+from wrist_driver.diagnostics import CommandCounters, RetryLog, driver_report
 from wrist_driver.mapping import MOTOR_NAMES, MotorMapping
 from wrist_interfaces.msg import TendonCommand
 
 NODE_NAME = "wrist_driver"
+AUTOSTART_LOG_INTERVAL = 10.0  # s between two log lines about autostart's failing configure attempts
+# What publishing or answering raises once the context has been shut down under a callback (SIGINT, SIGTERM).
+SHUTDOWN_ERRORS = (_rclpy.RCLError, InvalidHandle)
 
 
 def installed_defaults() -> dict:
@@ -153,21 +165,38 @@ class DriverNode(LifecycleNode):
         self._io_thread: threading.Thread | None = None
         self._io_stop = threading.Event()
         self._published_status_time: float | None = None
+        self.configure_failures = 0
+        self._autostart_log = RetryLog(AUTOSTART_LOG_INTERVAL)
+        self._autostarting = False
+        self._change_state_unchecked = self._service_change_state.callback
+        self._service_change_state.callback = self._on_change_state
 
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.motor_state_pub = self.create_lifecycle_publisher(JointState, "/wrist/motor_state", 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(TendonCommand, "/wrist/tendon_command", self._on_command, 10)
         self.create_service(Trigger, "~/zero", self._on_zero)
-        self.create_timer(self._values["diagnostics_period"], self._publish_diagnostics)
+        # /diagnostics on the steady clock: it must go on when a simulated /clock stops (or never starts).
+        self.create_timer(self._values["diagnostics_period"], self._publish_diagnostics, clock=steady)
         self.create_timer(self._values["status_period"], self._publish_motor_state)
         if self._values["autostart"]:
             # Retried on the wall clock until the device answers: under the simulated rig the port appears
             # only once wrist_sim is up, and sim time does not run before its first /clock.
             self._autostart_timer = self.create_timer(
-                self._values["reconnect_period"],
-                self._autostart,
-                clock=Clock(clock_type=ClockType.STEADY_TIME),
+                self._values["reconnect_period"], self._autostart, clock=steady
             )
+            waits_for = (
+                f"autostart: configuring (retried every {self._values['reconnect_period']} s until the device "
+                "answers), then activating"
+            )
+        else:
+            waits_for = (
+                "unconfigured, waiting for a lifecycle transition: configure, then activate "
+                f"(ros2 lifecycle set /{NODE_NAME} configure, or /{NODE_NAME}/change_state)"
+            )
+        self.get_logger().info(
+            f"stepper driver for {self._values['port']} at {self._values['baud_rate']} Bd; {waits_for}"
+        )
 
     # -- lifecycle ------------------------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -177,7 +206,9 @@ class DriverNode(LifecycleNode):
             hello = connection.connect()
         except (DeviceConnectionError, ValueError) as error:
             self.configure_error = str(error)
-            self.get_logger().error(f"configure failed: {error}")
+            self.configure_failures += 1
+            if not self._autostarting:  # autostart logs its own retries, throttled
+                self.get_logger().error(f"configure failed: {error}")
             return TransitionCallbackReturn.FAILURE
         self.get_logger().info(
             f"firmware {hello.firmware_version_text} (protocol {hello.protocol_version}), "
@@ -224,27 +255,72 @@ class DriverNode(LifecycleNode):
         self.lifecycle_state = "unconfigured"
         return TransitionCallbackReturn.SUCCESS
 
+    def _on_change_state(self, request, response):
+        """/change_state: refuse a transition the current state does not have, instead of crashing.
+
+        rclpy's own handler raises RCLError ("Transition is not registered") out of the executor for those,
+        which kills the node and leaves the caller without an answer; valid requests go to it unchanged.
+        """
+        state = self._state_machine.current_state[1]
+        allowed = {
+            label: transition_id for transition_id, label, *_ in self._state_machine.available_transitions
+        }
+        requested = request.transition.label or self._transition_label(request.transition.id)
+        valid = (
+            request.transition.label in allowed
+            if request.transition.label
+            else request.transition.id in allowed.values()
+        )
+        if not valid:
+            self.get_logger().error(
+                f"lifecycle transition '{requested}' refused: {NODE_NAME} is {state}; allowed from {state}: "
+                f"{', '.join(sorted(allowed)) or 'none'}"
+            )
+            response.success = False
+            return response
+        try:
+            return self._change_state_unchecked(request, response)
+        except _rclpy.RCLError as error:  # the state machine changed under us: refuse, stay up
+            self.get_logger().error(f"lifecycle transition '{requested}' failed in {state}: {error}")
+            response.success = False
+            return response
+
+    def _transition_label(self, transition_id: int) -> str:
+        for known_id, label, *_ in self._state_machine.transition_graph:
+            if known_id == transition_id:
+                return label
+        return f"id {transition_id}"
+
     def _autostart(self) -> None:
         if self.lifecycle_state != "unconfigured":
             self._autostart_timer.cancel()  # configured by hand meanwhile: autostart has nothing left to do
             return
-        if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+        self._autostarting = True
+        try:
+            configured = self.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        finally:
+            self._autostarting = False
+        if configured:
             self._autostart_timer.cancel()
+            failures = self._autostart_log.succeeded()
+            if failures:
+                self.get_logger().info(f"autostart: configured after {failures} failed attempts")
             self.trigger_activate()
-        else:
+            return
+        line = self._autostart_log.failed(self.configure_error, time.monotonic())
+        if line is not None:
             self.get_logger().warning(
-                f"autostart: configure failed ({self.configure_error}); retrying every "
-                f"{self._values['reconnect_period']} s",
-                throttle_duration_sec=5.0,
+                f"autostart: configure failed: {line}; retrying every {self._values['reconnect_period']} s "
+                f"(logged at most every {AUTOSTART_LOG_INTERVAL:.0f} s; /diagnostics has the latest reason)"
             )
 
     def _close(self) -> None:
         self._io_stop.set()
+        if self.connection is not None:
+            self.connection.close()  # disables the motors first; a reconnect under way gives up
         if self._io_thread is not None:
             self._io_thread.join(timeout=5.0)
             self._io_thread = None
-        if self.connection is not None:
-            self.connection.close()  # disables the motors first
         self.connection = None
 
     def _io_loop(self) -> None:
@@ -334,7 +410,7 @@ class DriverNode(LifecycleNode):
         message.header.stamp = self.get_clock().now().to_msg()
         message.position = [float(a) for a in self.mapping.shaft_angles(status.positions)]
         message.velocity = [float(a) for a in self.mapping.shaft_angles(status.velocities)]
-        self.motor_state_pub.publish(message)
+        self._publish(self.motor_state_pub, message)
 
     def _publish_diagnostics(self) -> None:
         snapshot = self.connection.snapshot() if self.connection is not None else None
@@ -345,6 +421,7 @@ class DriverNode(LifecycleNode):
             time.monotonic(),
             self._values["ack_age_warn"],
             self.configure_error,
+            self.configure_failures,
         )
         status = DiagnosticStatus(
             level=bytes([int(report.level)]),
@@ -355,7 +432,15 @@ class DriverNode(LifecycleNode):
         )
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(array)
+        self._publish(self.diagnostics_pub, array)
+
+    def _publish(self, publisher, message) -> None:
+        """Publish, unless the context was shut down under this callback (then there is nobody to tell)."""
+        try:
+            publisher.publish(message)
+        except SHUTDOWN_ERRORS:
+            if self.context.ok():
+                raise
 
 
 def main(args=None) -> None:
@@ -366,6 +451,10 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except SHUTDOWN_ERRORS:
+        if rclpy.ok():
+            raise
+        # A callback in flight when SIGINT/SIGTERM shut the context down (e.g. a service answer): stopping.
     finally:
         if node is not None:
             node._close()
