@@ -1,83 +1,83 @@
-"""demo: the wrist's main job on the simulated rig, end to end, with a report of what happened.
+"""demo: the paper's study on the simulated rig, through the whole graph, with a report of what happened.
 
-Starts the sim graph (graphs/sim.yaml: rig, driver, tracker, controller, model service) as separate
-processes on a private ROS domain, commands the paper's four motions (flexion, extension, radial and ulnar
-deviation to ±50° and back) as /wrist/reference trajectories, records what the tracker measured, what the
-plant really did (/sim/ground_truth) and what the controller commanded, and writes
+For every controller × plant it starts the sim graph (graphs/sim.yaml: rig, driver over the emulated
+serial port, tracker on rendered images, controller, model service) as separate processes on a private ROS
+domain, with the rig's clock held at 0. It sends the whole program (every motion × profile of the run, one
+after another: wrist_bringup.demo_program) as one /wrist/reference stamped in sim time, lets the clock run,
+records what the controller commanded, what the tracker measured and what the plant really did
+(/sim/ground_truth), and writes
 
-    results/demo/<UTC time>/report.md      the metrics per motion, next to the paper's Table II
-    results/demo/<UTC time>/metrics.json   the same numbers for tools
-    results/demo/<UTC time>/run.npz        every recorded series
-    results/demo/<UTC time>/tracking.png   desired vs measured angles
+    results/demo/<UTC time>/summary.json   every run's figures ({"commit", "seed", "runs": [...]})
+    results/demo/<UTC time>/report.md      the figures next to the paper's Table II
+    results/demo/<UTC time>/tracking.png   desired vs true angles of each graph run
+    results/demo/latest                    a link to the newest of these folders
 
-Every number printed comes from this run. Usage: ``demo [--motions flexion,ulnar] [--amplitude-deg 50]``.
+The rig runs in lockstep with the loop (wrist_sim.lockstep), so the figures are the same on a quiet or a
+busy machine. The demo exits non-zero, naming the cause, when a run degraded: a firmware watchdog trip, a
+refused or stale command, a lockstep timeout, tracking lost beyond the controller's feedback timeout, a
+node that died, or a recording with gaps. Every number printed comes from this run.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import random
+import subprocess
 import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict
 from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 
+from wrist_bringup.demo_metrics import (
+    NS,
+    Recording,
+    health_problems,
+    recording_gaps,
+    segment_metrics,
+)
+from wrist_bringup.demo_program import PROFILES, Program, build_program
 from wrist_bringup.graph import load_graph, with_overrides
 from wrist_bringup.graph_runner import child_specs, graph_path
 from wrist_bringup.runner import GraphProcesses
 
 JOINTS = ["wrist_flexion", "wrist_deviation"]
+MOTIONS = ("flexion", "extension", "radial", "ulnar")
+CONTROLLERS = {"computed_torque": "computed_torque", "kinematic_pid": "pid"}  # study name -> node mode
+PLANTS = {"nominal": []}
 PAPER_TABLE_II = {  # settling time dc (s), SSE dc (deg), settling kc (s), SSE kc (deg)
     "ulnar": (3.18, 0.014, 5.74, 1.210),
     "radial": (3.41, 0.015, 5.33, 1.300),
     "flexion": (2.81, 0.011, 4.24, 1.195),
     "extension": (2.46, 0.019, 4.91, 1.176),
 }
+PAPER_RMSE = {"simulation": (0.027, 0.031), "rig": (0.09, 0.07)}  # dc: deg, deg/s
 
 
-@dataclass
-class Recording:
-    """Time series received during the run (sim time, s)."""
-
-    measured: list = field(default_factory=list)  # (t, flexion, deviation, rate_f, rate_d)
-    truth: list = field(default_factory=list)
-    state: list = field(default_factory=list)  # (t, desired f, d, rates f, d, tensions...)
-    lock: threading.Lock = field(default_factory=threading.Lock)
-
-    def add(self, series: str, row: tuple) -> None:
-        with self.lock:
-            getattr(self, series).append(row)
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        with self.lock:
-            return {
-                name: np.array(getattr(self, name), dtype=float) for name in ("measured", "truth", "state")
-            }
-
-
-def _stamp(header) -> float:
-    return header.stamp.sec + header.stamp.nanosec * 1e-9
+class RunDegradedError(RuntimeError):
+    """A run that cannot be reported as a result; the message names the cause."""
 
 
 class DemoProbe:
-    """An in-process node on sim time: records the graph's outputs and publishes references."""
+    """An in-process node on sim time: records the graph's outputs, sends the program, pauses the rig."""
 
     def __init__(self, domain_id: int) -> None:
         import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
+        from rclpy.qos import QoSProfile
         from sensor_msgs.msg import JointState
+        from std_srvs.srv import SetBool
         from trajectory_msgs.msg import JointTrajectory
 
-        from wrist_interfaces.msg import ControllerState
+        from wrist_interfaces.msg import ControllerState, TendonCommand
 
         self.rclpy = rclpy
         self.context = rclpy.Context()
@@ -86,242 +86,424 @@ class DemoProbe:
             "wrist_demo", context=self.context, parameter_overrides=[Parameter("use_sim_time", value=True)]
         )
         self.recording = Recording()
-        self.node.create_subscription(JointState, "/wrist/joint_states", self._on_measured, 50)
-        self.node.create_subscription(JointState, "/sim/ground_truth", self._on_truth, 50)
-        self.node.create_subscription(ControllerState, "/wrist/controller_state", self._on_state, 50)
-        self.motor_states = 0  # /wrist/motor_state is published only while the driver is active
-        self.node.create_subscription(JointState, "/wrist/motor_state", self._on_motor_state, 50)
-        self.reference = self.node.create_publisher(JointTrajectory, "/wrist/reference", 10)
+        self.diagnostics: dict[str, dict[str, str]] = {}
+        self.diagnostics_received = 0
+        self.lock = threading.Lock()
+        deep = QoSProfile(depth=5000)  # reliable; deep enough that a busy probe loses nothing
+        node = self.node
+        node.create_subscription(ControllerState, "/wrist/controller_state", self._on_state, deep)
+        node.create_subscription(JointState, "/sim/ground_truth", self._on_truth, deep)
+        node.create_subscription(JointState, "/wrist/joint_states", self._on_measured, deep)
+        node.create_subscription(TendonCommand, "/wrist/tendon_command", self._on_command, deep)
+        node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
+        self.reference = node.create_publisher(JointTrajectory, "/wrist/reference", 10)
+        self.pause_client = node.create_client(SetBool, "/wrist_sim/pause")
         self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.executor.add_node(node)
+        self._running = True
+        self.thread = threading.Thread(target=self._spin, name="demo-probe", daemon=True)
         self.thread.start()
 
     def _spin(self) -> None:
-        from rclpy.executors import ExternalShutdownException
+        while self._running and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
 
-        with contextlib.suppress(ExternalShutdownException):
-            self.executor.spin()
-
-    def _on_motor_state(self, message) -> None:
-        self.motor_states += 1
-
-    def _on_measured(self, message) -> None:
-        velocity = list(message.velocity) if len(message.velocity) == 2 else [np.nan, np.nan]
-        self.recording.add("measured", (_stamp(message.header), *message.position[:2], *velocity))
+    # -- recording ----------------------------------------------------------------------------------
+    def _on_state(self, message) -> None:
+        stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
+        row = (
+            message.mode,
+            tuple(message.desired_positions) or (np.nan, np.nan),
+            tuple(message.desired_velocities) or (np.nan, np.nan),
+            message.feedback_stamp.sec * NS + message.feedback_stamp.nanosec,
+            tuple(message.tensions),
+        )
+        with self.lock:
+            self.recording.state[stamp] = row
 
     def _on_truth(self, message) -> None:
-        self.recording.add("truth", (_stamp(message.header), *message.position[:2], *message.velocity[:2]))
+        stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
+        with self.lock:
+            self.recording.truth[stamp] = (tuple(message.position[:2]), tuple(message.velocity[:2]))
 
-    def _on_state(self, message) -> None:
-        row = (
-            _stamp(message.header),
-            *message.desired_positions,
-            *message.desired_velocities,
-            *message.tensions,
+    def _on_measured(self, message) -> None:
+        stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
+        rates = tuple(message.velocity[:2]) if len(message.velocity) == 2 else (np.nan, np.nan)
+        with self.lock:
+            self.recording.measured[stamp] = (tuple(message.position[:2]), rates)
+
+    def _on_command(self, message) -> None:
+        stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
+        with self.lock:
+            self.recording.commands[stamp] = (tuple(message.tensions), tuple(message.lengths))
+
+    def _on_diagnostics(self, message) -> None:
+        with self.lock:
+            for status in message.status:
+                self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+                self.diagnostics[status.name]["_message"] = status.message
+            self.diagnostics_received += 1
+
+    def latest_truth(self) -> float:
+        with self.lock:
+            return max(self.recording.truth, default=0) / NS
+
+    # -- the rig --------------------------------------------------------------------------------------
+    def pause(self, pause: bool, deadline: float) -> float | None:
+        """Pause (True: returns the sim time it stopped at) or run the rig (False)."""
+        from std_srvs.srv import SetBool
+
+        while time.monotonic() < deadline:
+            if not self.pause_client.wait_for_service(timeout_sec=0.5):
+                continue
+            future = self.pause_client.call_async(SetBool.Request(data=pause))
+            while not future.done() and time.monotonic() < deadline:
+                time.sleep(0.01)
+            if not future.done():
+                break
+            message = future.result().message
+            if not pause:
+                return None
+            if message.startswith("paused at "):
+                return float(message.split()[2])
+            time.sleep(0.05)
+        raise RunDegradedError(
+            f"wrist_sim did not {'pause' if pause else 'run'} (its ~/pause service) in time"
         )
-        self.recording.add("state", row)
 
-    def now(self) -> float:
-        return self.node.get_clock().now().nanoseconds * 1e-9
-
-    def send_motion(
-        self, start: np.ndarray, target: np.ndarray, duration: float, start_delay: float = 0.1
-    ) -> float:
-        """Publish start → target as a quintic trajectory sampled at 50 Hz; return its start time (sim s)."""
+    def send_program(self, program: Program, deadline: float) -> None:
         from builtin_interfaces.msg import Duration
+        from rclpy.duration import Duration as RclDuration
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-        from wrist_control.trajectories import Trajectory
-
-        trajectory = Trajectory(np.array([start, target]), np.array([duration]))
-        times = np.linspace(0.0, duration, int(duration * 50) + 1)
-        positions, velocities, accelerations = trajectory.sample(times)
-        message = JointTrajectory(joint_names=JOINTS)
-        for t, p, v, a in zip(times, positions, velocities, accelerations, strict=True):
-            nanoseconds = round(t * 1e9)
-            message.points.append(
-                JointTrajectoryPoint(
-                    positions=p.tolist(), velocities=v.tolist(), accelerations=a.tolist(),
-                    time_from_start=Duration(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9),
-                )
-            )  # fmt: skip
-        start_time = self.now() + start_delay
-        sec, nanosec = divmod(round(start_time * 1e9), 10**9)
-        message.header.stamp.sec, message.header.stamp.nanosec = sec, nanosec
-        self.reference.publish(message)
-        return start_time
-
-    def wait_sim(self, seconds: float, wall_timeout: float) -> None:
-        """Wait until ``seconds`` of sim time have passed (or the wall deadline)."""
-        end = self.now() + seconds
-        deadline = time.monotonic() + wall_timeout
-        while self.now() < end:
+        while self.reference.get_subscription_count() == 0:
             if time.monotonic() > deadline:
-                raise TimeoutError(
-                    f"sim time did not advance by {seconds} s within {wall_timeout} s of wall time"
-                )
-            time.sleep(0.02)
+                raise RunDegradedError("the controller never subscribed to /wrist/reference")
+            time.sleep(0.05)
+        message = JointTrajectory(joint_names=JOINTS)
+        for t, p, v, a in zip(
+            program.times, program.positions, program.velocities, program.accelerations, strict=True
+        ):
+            sec, nanosec = divmod(round(float(t) * NS), NS)
+            message.points.append(
+                JointTrajectoryPoint(positions=p.tolist(), velocities=v.tolist(), accelerations=a.tolist(),
+                                     time_from_start=Duration(sec=sec, nanosec=nanosec))
+            )  # fmt: skip
+        message.header.stamp.sec, message.header.stamp.nanosec = divmod(round(program.start * NS), NS)
+        self.reference.publish(message)
+        # The rig is paused: once every subscriber has the program, the controller holds it before the
+        # first /clock of the run reaches it.
+        if not self.reference.wait_for_all_acked(RclDuration(seconds=max(1.0, deadline - time.monotonic()))):
+            raise RunDegradedError("the controller did not acknowledge the program on /wrist/reference")
 
     def close(self) -> None:
-        self.executor.shutdown(timeout_sec=5.0)
+        self._running = False
+        self.thread.join(timeout=5.0)
+        self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
-        self.rclpy.shutdown(context=self.context)
+        self.rclpy.try_shutdown(context=self.context)
 
 
-def wait_for(predicate, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
-        time.sleep(0.05)
-
-
-def motion_metrics(arrays: dict, start: float, end: float, target: np.ndarray) -> dict:
-    """Metrics of one motion from the recorded series, over [start, end] of sim time."""
-    from wrist_control.metrics import evaluate
-
-    truth, state, measured = arrays["truth"], arrays["state"], arrays["measured"]
-    window = (state[:, 0] >= start) & (state[:, 0] <= end)
-    t = state[window, 0]
-    desired, desired_rate = state[window, 1:3], state[window, 3:5]
-    tensions = state[window, 5:]
-    true_at = np.column_stack([np.interp(t, truth[:, 0], truth[:, k]) for k in range(1, 5)])
-    measured_at = np.column_stack([np.interp(t, measured[:, 0], measured[:, k]) for k in range(1, 3)])
-    result = evaluate(t, desired, true_at[:, :2], desired_rate, true_at[:, 2:], tensions,
-                      np.zeros_like(tensions), motion_start=start)  # fmt: skip
-    values = result.as_dict()
-    values.pop("actuator_energy")  # needs tendon lengths, which the demo does not record
-    values["tracker_rmse_vs_truth"] = float(
-        np.sqrt(np.mean(np.sum((measured_at - true_at[:, :2]) ** 2, axis=1)))
-    )
-    values["final_error_to_target"] = float(np.linalg.norm(true_at[-1, :2] - target))
-    return values
-
-
-def write_report(directory: Path, results: dict, arrays: dict, motions: list) -> None:
-    directory.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(directory / "run.npz", **arrays)
-    (directory / "metrics.json").write_text(json.dumps(results, indent=2))
-    lines = [
-        "# Demo run on the simulated rig",
-        "",
-        f"Run at {directory.name} (UTC). Controller mode: {results['mode']}. Angles are the plant's true angles",
-        "(/sim/ground_truth) against the desired ones; the tracker's error is measured against the truth.",
-        "",
-        "| motion | RMSE angle (°) | RMSE rate (°/s) | settling (s) | SSE (°) | overshoot (°) | peak tension (N) "
-        "| tracker RMSE (°) | paper dc settling (s) | paper dc SSE (°) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+def run_graph(
+    controller: str, plant: str, segments: list[tuple[str, str]], args, workdir: Path, log
+) -> tuple[list[dict], dict, Recording]:
+    """One graph run: a fresh sim graph with this controller and plant, the whole program, its figures."""
+    domain_id = args.domain_id if args.domain_id is not None else random.randint(120, 199)
+    os.environ["ROS_DOMAIN_ID"] = str(domain_id)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    link = str(workdir / f"ttyWRIST-{controller}-{plant}")
+    overrides = [
+        f"wrist_sim.link_path={link}",
+        f"wrist_driver.port={link}",
+        f"wrist_controller.mode={CONTROLLERS[controller]}",
+        "wrist_sim.start_paused=true",
+        f"wrist_sim.real_time_factor={args.real_time_factor}",
+        f"wrist_sim.seed={args.seed}",
+        *PLANTS[plant],
     ]
-    for name in motions:
-        m = results["motions"][name]
-        paper = PAPER_TABLE_II.get(name, (float("nan"),) * 4)
-        lines.append(
-            f"| {name} | {np.rad2deg(m['rmse_angle']):.3f} | {np.rad2deg(m['rmse_rate']):.3f} "
-            f"| {m['settling_time']:.2f} | {np.rad2deg(m['steady_state_error']):.3f} "
-            f"| {np.rad2deg(m['overshoot']):.3f} | {m['peak_tension']:.1f} "
-            f"| {np.rad2deg(m['tracker_rmse_vs_truth']):.3f} | {paper[0]} | {paper[1]} |"
+    graph = with_overrides(load_graph(graph_path("sim")), overrides)
+    sim_parameters = {**sim_defaults(), **graph.node("wrist_sim").parameters}
+    run_directory = workdir / f"{controller}-{plant}"
+    run_directory.mkdir(parents=True, exist_ok=True)
+    processes = GraphProcesses(child_specs(graph, run_directory), output=log)
+    processes.start()
+    probe = DemoProbe(domain_id)
+    exit_codes: dict[str, int | None] = {}
+    wall_start = time.monotonic()
+    try:
+        paused_at = probe.pause(True, time.monotonic() + 300.0)
+        program = build_program(
+            segments, np.deg2rad(args.amplitude_deg), args.duration, args.settle, args.rest, paused_at + 0.01
         )
+        probe.send_program(program, time.monotonic() + 30.0)
+        probe.pause(False, time.monotonic() + 30.0)
+        run_start = time.monotonic()
+        last_print = 0.0
+        end = program.end + 0.05
+        while probe.latest_truth() < end:
+            dead = [c.name for c in processes.children if processes.returncode(c.name) is not None]
+            if dead:
+                raise RunDegradedError(f"node(s) {dead} exited during the run")
+            now = time.monotonic()
+            if now - last_print > 5.0:
+                sim_t = probe.latest_truth()
+                done = (sim_t - paused_at) / (end - paused_at)
+                rate = (sim_t - paused_at) / max(now - run_start, 1e-9)
+                print(f"demo:   {controller}/{plant}: sim {sim_t:6.1f} of {end:.1f} s ({100 * done:3.0f} %), "
+                      f"{rate:.2f}x real time", flush=True)  # fmt: skip
+                last_print = now
+            time.sleep(0.05)
+        run_wall = time.monotonic() - run_start
+        probe.pause(True, time.monotonic() + 30.0)
+        # Fresh diagnostics of every node after the program (they publish at >= 1 Hz on the wall clock).
+        seen = probe.diagnostics_received
+        deadline = time.monotonic() + 5.0
+        while probe.diagnostics_received < seen + 6 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        probe.close()
+        processes.request_stop("demo run finished")
+        for result in processes.stop():
+            exit_codes[result.name] = -9 if result.killed else result.returncode
+    with probe.lock:
+        recording, diagnostics = probe.recording, dict(probe.diagnostics)
+    problems = health_problems(diagnostics, exit_codes)
+    control_period = float(sim_parameters["control_period"])
+    problems += recording_gaps(recording, program.segments[0].start, program.end, control_period)
+    command_latency = float(sim_parameters["command_latency"])
+    runs = []
+    for segment in program.segments:
+        figures = segment_metrics(recording, segment, command_latency)
+        if figures["hold_ticks"]:
+            problems.append(
+                f"{segment.motion}/{segment.profile}: tracking lost beyond the feedback timeout for "
+                f"{figures['hold_ticks']} ticks (the controller held)"
+            )
+        runs.append({"controller": controller, "plant": plant, "motion": segment.motion,
+                     "profile": segment.profile, **figures,
+                     "watchdog_trips": int(diagnostics.get("wrist_sim: rig", {}).get("watchdog_trips", 0)),
+                     "stale_commands": int(_driver(diagnostics).get("refused_stale", 0))})  # fmt: skip
+    info = {
+        "controller": controller,
+        "plant": plant,
+        "domain_id": domain_id,
+        "sim_seconds": program.end - paused_at,
+        "wall_seconds": run_wall,
+        "wall_seconds_with_startup": time.monotonic() - wall_start,
+        "real_time_factor": (program.end - paused_at) / run_wall,
+        "problems": problems,
+        "segments": [asdict(s) for s in program.segments],
+    }
+    return runs, info, recording
+
+
+def sim_defaults() -> dict:
+    """wrist_sim's parameters as its installed YAML sets them (the graph may override some)."""
+    from wrist_control.ros_parameters import package_defaults
+    from wrist_sim.parameters import SPECS
+
+    return package_defaults("wrist_sim", "wrist_sim", SPECS)
+
+
+def _driver(diagnostics: dict) -> dict:
+    return next((v for k, v in diagnostics.items() if k.startswith("wrist_driver")), {})
+
+
+def save_recordings(path: Path, recordings: dict) -> None:
+    """Every recorded series of every graph run, keyed "<controller>-<plant>-<series>" (stamps in ns)."""
+    arrays = {}
+    for (controller, plant), recording in recordings.items():
+        prefix = f"{controller}-{plant}"
+        ticks = sorted(recording.state)
+        arrays[f"{prefix}-state_t_ns"] = np.array(ticks, dtype=np.int64)
+        arrays[f"{prefix}-state_desired"] = np.array([recording.state[k][1] for k in ticks])
+        arrays[f"{prefix}-state_feedback_ns"] = np.array(
+            [recording.state[k][3] for k in ticks], dtype=np.int64
+        )
+        for series in ("truth", "measured"):
+            stamps = sorted(getattr(recording, series))
+            arrays[f"{prefix}-{series}_t_ns"] = np.array(stamps, dtype=np.int64)
+            arrays[f"{prefix}-{series}"] = np.array(
+                [np.concatenate(getattr(recording, series)[k]) for k in stamps]
+            )
+        stamps = sorted(recording.commands)
+        arrays[f"{prefix}-command_t_ns"] = np.array(stamps, dtype=np.int64)
+        arrays[f"{prefix}-command"] = np.array([np.concatenate(recording.commands[k]) for k in stamps])
+    np.savez_compressed(path, **arrays)
+
+
+def _commit() -> str | None:
+    try:
+        result = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10,
+                                cwd=Path(__file__).resolve().parent, check=False)  # fmt: skip
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return result.stdout.strip() or None
+
+
+def _fmt(value, digits: int = 3) -> str:
+    return "—" if value is None else f"{value:.{digits}f}"
+
+
+def write_report(directory: Path, summary: dict, infos: list[dict], recordings: dict) -> None:
+    runs = summary["runs"]
+    lines = [
+        "# Demo: the paper's study on the simulated rig, through the whole graph",
+        "",
+        f"Run {directory.name} (UTC) at commit {summary['commit']}, seed {summary['seed']}. Every figure is "
+        "the plant's true angle (/sim/ground_truth) against the desired one, at every controller tick, in the "
+        "scored window of each motion: from its start to the end of the hold at the target.",
+        "Settling time: from the step (or from the end of the smooth trajectory) until the true angle stays "
+        "within 2 % of the amplitude of the target, to the end of the hold; — if it never does. Steady-state "
+        "error: mean distance to the target over the last 0.5 s of the hold. Latency: from the image's "
+        "exposure to the command in force at the device, in sim time (the lockstep makes it the configured "
+        "one, plus the wait for the next tick).",
+        "",
+        "| controller | plant | motion | profile | RMSE (°) | RMSE rate (°/s) | settling (s) | SSE (°) "
+        "| overshoot (°) | peak T (N) | energy (J) | tracker RMSE (°) | latency (ms) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in runs:
+        lines.append(
+            f"| {r['controller']} | {r['plant']} | {r['motion']} | {r['profile']} | {_fmt(r['rmse_angle_deg'])} "
+            f"| {_fmt(r['rmse_rate_deg_s'])} | {_fmt(r['settling_s'], 2)} | {_fmt(r['sse_deg'])} "
+            f"| {_fmt(r['overshoot_deg'])} | {_fmt(r['peak_tension_n'], 1)} | {_fmt(r['energy_j'])} "
+            f"| {_fmt(r['tracker_rmse_deg'])} | {_fmt(r['latency_ms_median'], 1)} |"
+        )
+    lines += ["", "## Against the paper's Table II (settling s / SSE °)", "",
+              "| motion | ours dc | paper dc | ours kc | paper kc |", "|---|---|---|---|---|"]  # fmt: skip
+    for motion in MOTIONS:
+
+        def pick(controller: str, motion=motion):
+            found = [r for r in runs if r["controller"] == controller and r["motion"] == motion
+                     and r["plant"] == "nominal" and r["profile"] == "step"] or [
+                     r for r in runs if r["controller"] == controller and r["motion"] == motion
+                     and r["plant"] == "nominal"]  # fmt: skip
+            return f"{_fmt(found[0]['settling_s'], 2)} / {_fmt(found[0]['sse_deg'])}" if found else "—"
+
+        paper = PAPER_TABLE_II[motion]
+        lines.append(f"| {motion} | {pick('computed_torque')} | {paper[0]} / {paper[1]} "
+                     f"| {pick('kinematic_pid')} | {paper[2]} / {paper[3]} |")  # fmt: skip
+    lines += ["", "## Graph runs", "", "| controller | plant | sim s | wall s | real-time factor | problems |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
+    for info in infos:
+        lines.append(f"| {info['controller']} | {info['plant']} | {info['sim_seconds']:.1f} "
+                     f"| {info['wall_seconds']:.1f} | {info['real_time_factor']:.2f} "
+                     f"| {'; '.join(info['problems']) or 'none'} |")  # fmt: skip
     (directory / "report.md").write_text("\n".join(lines) + "\n")
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-
-        figure, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
-        for k, joint in enumerate(JOINTS):
-            axes[k].plot(arrays["state"][:, 0], np.rad2deg(arrays["state"][:, 1 + k]), label="desired")
-            axes[k].plot(arrays["truth"][:, 0], np.rad2deg(arrays["truth"][:, 1 + k]), label="true")
-            axes[k].plot(arrays["measured"][:, 0], np.rad2deg(arrays["measured"][:, 1 + k]), ".", ms=1,
-                         label="tracker")  # fmt: skip
-            axes[k].set_ylabel(f"{joint} (°)")
-            axes[k].legend(loc="upper right")
-        axes[1].set_xlabel("sim time (s)")
-        figure.tight_layout()
-        figure.savefig(directory / "tracking.png", dpi=100)
-        plt.close(figure)
     except ImportError:
-        pass
+        return
+    figure, axes = plt.subplots(len(recordings), 2, sharex=True, figsize=(12, 2.6 * len(recordings)),
+                                squeeze=False)  # fmt: skip
+    for row, ((controller, plant), recording) in enumerate(recordings.items()):
+        ticks = sorted(recording.state)
+        t = np.array(ticks) / NS
+        desired = np.array([recording.state[k][1] for k in ticks])
+        truth = np.array([recording.truth[k][0] if k in recording.truth else (np.nan, np.nan) for k in ticks])
+        for k, joint in enumerate(JOINTS):
+            axes[row][k].plot(t, np.rad2deg(desired[:, k]), label="desired")
+            axes[row][k].plot(t, np.rad2deg(truth[:, k]), label="true")
+            axes[row][k].set_ylabel(f"{joint} (°)")
+            axes[row][k].set_title(f"{controller}, {plant}", fontsize=9)
+        axes[row][0].legend(loc="upper right", fontsize=8)
+    for k in range(2):
+        axes[-1][k].set_xlabel("sim time (s)")
+    figure.tight_layout()
+    figure.savefig(directory / "tracking.png", dpi=90)
+    plt.close(figure)
 
 
 def run(args) -> int:
-    from wrist_control.trajectories import MOTIONS
-
     motions = [m.strip() for m in args.motions.split(",") if m.strip()]
-    unknown = [m for m in motions if m not in MOTIONS]
-    if unknown or not motions:
-        print(f"demo: unknown motion(s) {unknown}; choose from {sorted(MOTIONS)}", file=sys.stderr)
-        return 2
+    profiles = [p.strip() for p in args.profiles.split(",") if p.strip()]
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    plants = [p.strip() for p in args.plants.split(",") if p.strip()]
+    for what, chosen, allowed in (("motion", motions, MOTIONS), ("profile", profiles, PROFILES),
+                                  ("controller", controllers, CONTROLLERS), ("plant", plants, PLANTS)):  # fmt: skip
+        unknown = [c for c in chosen if c not in allowed]
+        if unknown or not chosen:
+            print(
+                f"demo: unknown {what}(s) {unknown or chosen}; choose from {list(allowed)}", file=sys.stderr
+            )
+            return 2
     if not 0.0 < args.amplitude_deg <= 50.0:
         print(f"demo: --amplitude-deg must be in (0, 50], got {args.amplitude_deg}", file=sys.stderr)
         return 2
-    domain_id = args.domain_id if args.domain_id is not None else random.randint(120, 199)
-    os.environ["ROS_DOMAIN_ID"] = str(domain_id)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if not args.real_time_factor >= 0.0:
+        print(f"demo: --real-time-factor must be >= 0, got {args.real_time_factor}", file=sys.stderr)
+        return 2
+    segments = [(m, p) for p in profiles for m in motions]
     workdir = Path(tempfile.mkdtemp(prefix="wrist-demo-"))
-    link = str(workdir / "ttyWRIST")
-    graph = with_overrides(
-        load_graph(graph_path("sim")),
-        [f"wrist_sim.link_path={link}", f"wrist_driver.port={link}", f"wrist_controller.mode={args.mode}"],
-    )
     log_path = workdir / "graph.log"
-    print(f"demo: starting the sim graph on ROS domain {domain_id} (node logs: {log_path})")
-    with open(log_path, "w") as log:
-        processes = GraphProcesses(child_specs(graph, workdir), output=log)
-        processes.start()
-        probe = DemoProbe(domain_id)
-        try:
-            wait_for(lambda: len(probe.recording.measured) > 10, 120.0, "the tracker's first joint states")
-            wait_for(lambda: len(probe.recording.state) > 10, 60.0, "the controller's first commands")
-            wait_for(lambda: probe.motor_states > 10, 60.0, "the driver to be active (/wrist/motor_state)")
-            # Let the driver's first targets settle the tendons, and the nodes finish loading the compiled model
-            # kernels (wrist_model compiles them in a background thread on first use).
-            probe.wait_sim(3.0, wall_timeout=60.0)
-            print("demo: graph up: tracker measuring, controller commanding, driver active")
-            amplitude = np.deg2rad(args.amplitude_deg)
-            windows = {}
-            for name in motions:
-                target = amplitude * np.asarray(MOTIONS[name])
-                start = probe.send_motion(np.zeros(2), target, args.duration)
-                probe.wait_sim(
-                    args.duration + args.settle + 0.1, wall_timeout=30.0 * (args.duration + args.settle)
-                )
-                windows[name] = (start, start + args.duration + args.settle, target)
-                print(f"demo: {name}: to {np.rad2deg(target).round(1).tolist()}° and held")
-                probe.send_motion(target, np.zeros(2), args.duration)  # back to neutral, not scored
-                probe.wait_sim(args.duration + 1.5, wall_timeout=30.0 * (args.duration + 1.5))
-        finally:
-            probe.close()
-            processes.request_stop("demo finished")
-            processes.stop()
-    arrays = probe.recording.arrays()
-    results = {"mode": args.mode, "amplitude_deg": args.amplitude_deg, "motions": {}}
-    for name, (start, end, target) in windows.items():
-        results["motions"][name] = motion_metrics(arrays, start, end, target)
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     directory = Path(args.results) / stamp
-    write_report(directory, results, arrays, motions)
+    combos = [(c, p) for c in controllers for p in plants]
+    print(f"demo: {len(combos)} graph run(s) of {len(segments)} motion(s) each; node logs in {log_path}")
+    all_runs, infos, recordings = [], [], {}
+    started = time.monotonic()
+    with open(log_path, "w") as log:
+        for index, (controller, plant) in enumerate(combos, 1):
+            elapsed = time.monotonic() - started
+            remaining = (
+                ""
+                if index == 1
+                else f", about {elapsed / (index - 1) * (len(combos) - index + 1):.0f} s left"
+            )
+            print(f"demo: run {index} of {len(combos)}: {controller} on the {plant} plant "
+                  f"(elapsed {elapsed:.0f} s{remaining})", flush=True)  # fmt: skip
+            try:
+                runs, info, recording = run_graph(controller, plant, segments, args, workdir, log)
+            except RunDegradedError as error:
+                print(f"demo: FAILED: {controller}/{plant}: {error} (node logs: {log_path})", file=sys.stderr)
+                return 1
+            all_runs += runs
+            infos.append(info)
+            recordings[(controller, plant)] = recording
+            print(f"demo:   {controller}/{plant}: {info['sim_seconds']:.1f} s of sim time in "
+                  f"{info['wall_seconds']:.1f} s ({info['real_time_factor']:.2f}x real time)", flush=True)  # fmt: skip
+    summary = {"commit": _commit(), "seed": args.seed, "real_time_factor": args.real_time_factor,
+               "runs": all_runs, "graph_runs": infos}  # fmt: skip
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_report(directory, summary, infos, recordings)
+    save_recordings(directory / "run.npz", recordings)
+    latest = Path(args.results) / "latest"
+    if latest.is_symlink() or latest.exists():
+        latest.unlink()
+    latest.symlink_to(directory.name)
     print((directory / "report.md").read_text())
-    print(f"demo: results in {directory}")
+    print(f"demo: results in {directory} ({time.monotonic() - started:.0f} s)")
+    problems = [f"{i['controller']}/{i['plant']}: {p}" for i in infos for p in i["problems"]]
+    if problems:
+        print("demo: FAILED, the run degraded:\n  " + "\n  ".join(problems), file=sys.stderr)
+        return 1
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--motions", default="flexion,extension,radial,ulnar", help="comma-separated motions")
+    parser.add_argument("--motions", default=",".join(MOTIONS), help="comma-separated motions")
+    parser.add_argument("--profiles", default="trajectory,step", help="comma-separated: trajectory, step")
+    parser.add_argument("--controllers", default=",".join(CONTROLLERS), help="computed_torque, kinematic_pid")
+    parser.add_argument("--plants", default=",".join(PLANTS), help="comma-separated plants")
+    parser.add_argument("--quick", action="store_true", help="one motion of each profile, computed torque")
     parser.add_argument("--amplitude-deg", type=float, default=50.0, help="motion amplitude (°, at most 50)")
-    parser.add_argument("--duration", type=float, default=2.0, help="duration of each motion (sim s)")
+    parser.add_argument("--duration", type=float, default=2.0, help="duration of each move (sim s)")
     parser.add_argument("--settle", type=float, default=3.0, help="time held at the target (sim s)")
-    parser.add_argument("--mode", choices=["computed_torque", "pid"], default="computed_torque")
+    parser.add_argument("--rest", type=float, default=1.5, help="time at neutral between motions (sim s)")
+    parser.add_argument("--real-time-factor", type=float, default=0.0, help="0: as fast as possible")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the camera noise")
     parser.add_argument("--results", default="results/demo", help="folder for the reports")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random 120-199)")
     args = parser.parse_args(argv)
-    try:
-        return run(args)
-    except TimeoutError as error:
-        print(f"demo: {error}", file=sys.stderr)
-        return 1
+    if args.quick:
+        args.motions, args.controllers = "flexion", "computed_torque"
+    return run(args)
 
 
 if __name__ == "__main__":

@@ -84,6 +84,11 @@ class GraphProcesses:
             self._pumps.append(pump)
             self._emit(f"graph: started {child.name} (pid {popen.pid}): {' '.join(child.command)}\n")
 
+    def returncode(self, name: str) -> int | None:
+        """The exit code of child ``name``, None while it runs (or was never started)."""
+        popen = self._popens.get(name)
+        return None if popen is None else popen.poll()
+
     def request_stop(self, reason: str) -> None:
         if not self._stop_requested.is_set():
             self.stop_reason = reason

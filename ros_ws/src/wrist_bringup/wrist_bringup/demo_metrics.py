@@ -1,0 +1,142 @@
+"""The demo's figures (ROS-free): per-segment metrics from what the graph published, and the run's health.
+
+Every series is keyed by its sim-time stamp in integer nanoseconds, so the controller's ticks, the plant's
+truth (published at every tick and at every camera exposure) and the tracker's joint states line up
+exactly, with no interpolation. Angles are in rad here; the report converts to degrees.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wrist_bringup.demo_program import Segment
+from wrist_control.metrics import overshoot, rmse
+
+NS = 1_000_000_000
+SETTLING_FRACTION = 0.02  # of the amplitude: the paper's 2 % band
+FINAL_WINDOW = 0.5  # s at the end of the hold: the steady state
+
+
+@dataclass
+class Recording:
+    """Rows as received: state (t_ns, mode, desired p v, feedback_ns, tensions), truth, measured, commands."""
+
+    state: dict[int, tuple] = field(default_factory=dict)  # t_ns -> (mode, desired(2), rate(2), fb_ns, T)
+    truth: dict[int, tuple] = field(default_factory=dict)  # t_ns -> (angles(2), rates(2))
+    measured: dict[int, tuple] = field(default_factory=dict)  # image stamp ns -> (angles(2), rates(2))
+    commands: dict[int, tuple] = field(default_factory=dict)  # t_ns -> (tensions, lengths)
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if value is not None and math.isfinite(value) else None
+
+
+def settling_after(t: np.ndarray, error: np.ndarray, band: float, since: float) -> float | None:
+    """Time from ``since`` until |error| stays within ``band`` to the end of the window; None if never."""
+    magnitude = np.linalg.norm(error, axis=1)
+    outside = np.flatnonzero(magnitude > band)
+    if len(outside) == 0:
+        return 0.0
+    if outside[-1] == len(t) - 1:
+        return None
+    return max(0.0, float(t[outside[-1] + 1] - since))
+
+
+def segment_metrics(recording: Recording, segment: Segment, command_latency: float) -> dict:
+    """The figures of one segment over its scored window [start, end] (sim time)."""
+    start_ns, end_ns = round(segment.start * NS), round(segment.end * NS)
+    ticks = sorted(t for t in recording.state if start_ns <= t <= end_ns)
+    missing = [t for t in ticks if t not in recording.truth]
+    if not ticks or missing:
+        raise ValueError(
+            f"{segment.motion}/{segment.profile}: {len(missing)} of {len(ticks)} ticks have no ground truth"
+        )
+    t = np.array(ticks, dtype=float) / NS
+    desired = np.array([recording.state[k][1] for k in ticks])
+    desired_rate = np.array([recording.state[k][2] for k in ticks])
+    true = np.array([recording.truth[k][0] for k in ticks])
+    true_rate = np.array([recording.truth[k][1] for k in ticks])
+    target = np.asarray(segment.target)
+    amplitude = float(np.linalg.norm(target))
+    after_move = t >= segment.move_end - 1e-9
+    settling = settling_after(
+        t[after_move], true[after_move] - target, SETTLING_FRACTION * amplitude, segment.move_end
+    )
+    final = t >= t[-1] - FINAL_WINDOW
+    commands = sorted(k for k in recording.commands if start_ns <= k <= end_ns)
+    tensions = np.array([recording.commands[k][0] for k in commands]) if commands else np.zeros((0, 4))
+    lengths = np.array([recording.commands[k][1] for k in commands]) if commands else np.zeros((0, 4))
+    energy = None
+    if len(commands) > 2:
+        command_t = np.array(commands, dtype=float) / NS
+        power = np.sum(np.abs(tensions * np.gradient(lengths, command_t, axis=0)), axis=1)
+        energy = float(np.trapezoid(power, command_t))
+    frames = sorted(k for k in recording.measured if start_ns <= k <= end_ns and k in recording.truth)
+    tracker_rmse = None
+    if frames:
+        measured = np.array([recording.measured[k][0] for k in frames])
+        truth_at = np.array([recording.truth[k][0] for k in frames])
+        tracker_rmse = rmse(measured - truth_at)
+    latencies = [
+        (k - recording.state[k][3]) / NS + command_latency
+        for k in ticks
+        if recording.state[k][3] > 0 and len(recording.state[k][4])
+    ]
+    holds = sum(1 for k in ticks if recording.state[k][0] == "hold")
+    return {
+        "rmse_angle_deg": math.degrees(rmse(desired - true)),
+        "rmse_rate_deg_s": math.degrees(rmse(desired_rate - true_rate)),
+        "settling_s": _finite_or_none(settling),
+        "sse_deg": math.degrees(float(np.mean(np.linalg.norm(true[final] - target, axis=1)))),
+        "overshoot_deg": math.degrees(overshoot(true, true[0], target)),
+        "peak_tension_n": float(tensions.max()) if len(tensions) else None,
+        "energy_j": energy,
+        "tracker_rmse_deg": math.degrees(tracker_rmse) if tracker_rmse is not None else None,
+        "latency_ms_median": 1000.0 * float(np.median(latencies)) if latencies else None,
+        "hold_ticks": holds,
+        "ticks": len(ticks),
+    }
+
+
+def recording_gaps(recording: Recording, start: float, end: float, period: float) -> list[str]:
+    """What the recording lacks between start and end: every controller tick must have a state and a truth."""
+    first, last, step = round(start * NS), round(end * NS), round(period * NS)
+    expected = range(first + (-first) % step, last + 1, step)
+    no_state = [k for k in expected if k not in recording.state]
+    no_truth = [k for k in expected if k not in recording.truth]
+    problems = []
+    if no_state:
+        problems.append(f"{len(no_state)} controller ticks missing from /wrist/controller_state")
+    if no_truth:
+        problems.append(f"{len(no_truth)} ticks missing from /sim/ground_truth")
+    return problems
+
+
+def health_problems(diagnostics: dict[str, dict[str, str]], exit_codes: dict[str, int | None]) -> list[str]:
+    """Why a run is degraded, from the last /diagnostics of each node and the nodes' exit codes."""
+    problems = []
+    sim = diagnostics.get("wrist_sim: rig", {})
+    for key, what in (
+        ("watchdog_trips", "firmware watchdog trips"),
+        ("lockstep_timeouts", "lockstep timeouts (a node did not answer)"),
+        ("feedback_races", "controller ticks that missed the newest joint state"),
+    ):
+        if int(sim.get(key, "0") or 0):
+            problems.append(f"wrist_sim: {sim[key]} {what}")
+    if not sim:
+        problems.append("wrist_sim: no /diagnostics received")
+    driver = next((v for k, v in diagnostics.items() if k.startswith("wrist_driver")), {})
+    if not driver:
+        problems.append("wrist_driver: no /diagnostics received")
+    refused = {k: v for k, v in driver.items() if k.startswith("refused_") and int(v or 0)}
+    if refused:
+        problems.append(f"wrist_driver: commands refused {refused} (last: {driver.get('last_refusal', '')})")
+    if int(driver.get("watchdog_trips", "0") or 0):
+        problems.append(f"wrist_driver: {driver['watchdog_trips']} watchdog trips seen by the driver")
+    for name, code in exit_codes.items():
+        if code not in (0, None):
+            problems.append(f"{name}: exited with code {code}")
+    return problems
