@@ -155,6 +155,44 @@ def test_manual_mode_moves_only_when_stepped():
         assert emulator.positions.tolist() == [10, 10, 10, 10]
 
 
+def test_a_stepped_device_counts_new_targets_and_applies_them_after_its_latency():
+    """The simulated rig's view: targets reached the device (counted once, retries not), in force later."""
+    sim_time = [0.0]
+    with DeviceEmulator(autostep=False, clock=lambda: sim_time[0]) as emulator:
+        emulator.target_delay = 0.005
+        frames = []
+        emulator.on_frames = lambda: frames.append(emulator.targets_received)
+        port = serial.Serial(emulator.port, 115200, timeout=0.005)
+        device_link = DeviceLink(port)
+        device_link.hello()
+        device_link.set_enable(True)
+        device_link.set_targets([400, 400, 400, 400])
+        assert emulator.targets_received == 1 and frames[-1] == 1
+        assert emulator.targets.tolist() == [0, 0, 0, 0]  # received, not yet in force
+        emulator.step(0.004)
+        assert emulator.targets.tolist() == [0, 0, 0, 0]
+        emulator.step(0.002)
+        assert emulator.targets.tolist() == [400, 400, 400, 400]  # in force 5 ms after it arrived
+        device_link.close()
+
+
+def test_the_watchdog_of_a_stepped_device_runs_on_its_clock_not_the_wall():
+    sim_time = [0.0]
+    with DeviceEmulator(autostep=False, clock=lambda: sim_time[0]) as emulator:
+        port = serial.Serial(emulator.port, 115200, timeout=0.005)
+        device_link = DeviceLink(port)
+        device_link.hello()
+        device_link.set_enable(True)
+        time.sleep(0.4)  # twice the 200 ms watchdog of wall time, none of sim time: still enabled
+        emulator.step(0.0)
+        assert emulator.enabled and emulator.watchdog_trips == 0
+        assert emulator.last_frame_ms == 0
+        sim_time[0] = 0.25
+        emulator.step(0.25)  # 250 ms of sim time without a frame: the watchdog trips
+        assert not emulator.enabled and emulator.watchdog_trips == 1
+        device_link.close()
+
+
 def test_handshake_keeps_trying_through_the_boot_after_a_reset_on_open():
     with DeviceEmulator(boot_delay=0.4) as emulator:
         connection = DeviceConnection(
