@@ -37,6 +37,9 @@ nodes:
     executable: tracker_node
     params_files: [aruco_tracker/config/aruco_tracker.yaml]
     parameters: {use_sim_time: true}
+    # The rig relays the tracker's joint states to /wrist/joint_states at their release time (the camera's
+    # and the tracker's latency, wrist_sim.yaml); the tracker's own output stays on this topic.
+    remappings: {/wrist/joint_states: /sim/tracker/joint_states}
   - name: wrist_controller
     package: wrist_control
     executable: controller_node

@@ -33,6 +33,11 @@ wrist_sim:
     startup_timeout: 60.0
     # Wall time before a frame or a /clock message that may have been lost (sensor-data QoS) is sent again.
     resend_period: 0.5
+    # Where the tracker's joint states arrive (the sim graph remaps the tracker's /wrist/joint_states here):
+    # the rig publishes each on /wrist/joint_states at its frame's release time (exposure + camera_latency
+    # + tracking_latency), so the tracker computes while the loop runs and the controller sees its result
+    # exactly as late as configured.
+    tracker_joint_states: /sim/tracker/joint_states
     # Hold /clock at 0 after start until ~/pause is called with false (a client can set up first).
     start_paused: false
     # The loop's delays, in sim time, whole numbers of steps. Exposure -> image on the wire (readout, camera

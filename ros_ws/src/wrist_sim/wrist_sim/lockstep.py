@@ -4,12 +4,13 @@ The rig advances in steps of ``step`` s of simulated time, t_k = k·step (intege
 and moves on from t_k only once the loop has handled what t_k gave it. One cycle, at t_k:
 
 1. a frame is *exposed* when t_k reaches the next camera instant (n / camera_rate): the image of the plant
-   as it is at t_k, stamped t_k;
-2. a frame exposed at t_e is *released* at t_e + camera_latency + tracking_latency: published (with the clock
-   still at t_(k−1)), and the rig waits until the tracker has acknowledged it (its /aruco/markers with that
-   stamp, which it publishes right after the frame's /wrist/joint_states). The tracker computes in zero
-   sim time, so its own latency on the rig is applied here, before it: the loop sees exactly
-   camera_latency + tracking_latency from exposure to joint state;
+   as it is at t_k, stamped t_k, rendered and published at once (on a worker, while the loop goes on), so
+   the tracker works on it in parallel with the loop;
+2. a frame exposed at t_e is *released* at t_e + camera_latency + tracking_latency: the rig waits until the
+   tracker has handled it (its /aruco/markers with that stamp, which it publishes right after its joint
+   state), then publishes the tracker's joint state on /wrist/joint_states (the tracker's own output is
+   remapped to the rig) before /clock t_k. The controller sees each measurement exactly as late as the
+   configuration says, and before the tick that may use it;
 3. /clock t_k is published (every clock_period: each message wakes every node); when t_k is a tick of the
    controller (a multiple of control_period), the rig waits for its /wrist/controller_state stamped t_k
    and, if that tick commanded tensions, for the command to reach the emulated device (a new SET_TARGETS

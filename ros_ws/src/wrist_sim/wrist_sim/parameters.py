@@ -72,6 +72,12 @@ SPECS = (
         maximum=60.0,
         unit="s",
     ),
+    ParameterSpec(
+        "tracker_joint_states",
+        "topic of the tracker's own joint states (remapped there); relayed to /wrist/joint_states on time",
+        kind="string",
+        read_only=True,
+    ),
     ParameterSpec("start_paused", "hold /clock at 0 until ~/pause false", kind="bool", read_only=True),
     ParameterSpec(
         "camera_latency",

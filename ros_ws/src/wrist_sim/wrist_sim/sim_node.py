@@ -2,7 +2,8 @@
 
 With ``lockstep`` (the default) /clock advances only when the nodes in the loop have handled what the rig
 gave them (wrist_sim.lockstep has the cycle): the tracker each frame, the controller each tick, the driver
-each command. The loop's delays are the sim parameters camera_latency, tracking_latency and
+each command. The tracker's joint states (on tracker_joint_states) are relayed to /wrist/joint_states at
+their release time. The loop's delays are the sim parameters camera_latency, tracking_latency and
 command_latency, in sim time, so a run gives the same numbers on a quiet or a busy machine and at any
 real_time_factor. Without lockstep the rig free-runs on its pacing alone (nothing in it waits).
 
@@ -85,7 +86,7 @@ class SimNode(Node):
             )
         ).start()
         self.schedule = Schedule(self.timing)
-        self.renderer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="wrist-sim-camera")
+        self.camera = ThreadPoolExecutor(max_workers=1, thread_name_prefix="wrist-sim-camera")
         self.clock_state = SimClock(step=p["step"], real_time_factor=p["real_time_factor"])
         self.monitor = LockstepMonitor(
             timeout=p["lockstep_timeout"],
@@ -102,6 +103,7 @@ class SimNode(Node):
             CameraInfo, "/camera/camera_info", qos_profile_sensor_data
         )
         self.truth_publisher = self.create_publisher(JointState, "/sim/ground_truth", 100)
+        self.joint_state_publisher = self.create_publisher(JointState, "/wrist/joint_states", 10)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
 
         # Acknowledgements of the loop, received on the executor's threads, read by the rig's thread.
@@ -109,9 +111,13 @@ class SimNode(Node):
         self._controller_states: dict[int, tuple[bool, int]] = {}  # tick (ns) -> (commanded, feedback ns)
         self._latest_joint_state = 0  # stamp (ns) of the newest /wrist/joint_states seen
         self.feedback_races = 0  # ticks that did not use the newest joint state released before them
-        # Joint states first: the executor serves ready subscriptions in creation order, and the tracker
+        # The tracker's joint states come in on tracker_joint_states (the sim graph remaps the tracker's
+        # output there) and go out on /wrist/joint_states at their release time: the tracker works on a
+        # frame while the loop runs, and the controller sees its result exactly when the latency says.
+        # Subscribed first: the executor serves ready subscriptions in creation order, and the tracker
         # publishes a frame's joint state before its markers.
-        self.create_subscription(JointState, "/wrist/joint_states", self.on_joint_state, 50)
+        self._tracked: dict[int, JointState] = {}  # image stamp (ns) -> the tracker's joint state
+        self.create_subscription(JointState, p["tracker_joint_states"], self.on_tracked, 50)
         self.create_subscription(ArucoMarkers, "/aruco/markers", self.on_markers, 50)
         self.create_subscription(
             ControllerState,
@@ -120,6 +126,7 @@ class SimNode(Node):
             50,
         )
         self._states_lock = threading.Lock()
+        self._frame_lock = threading.Lock()
         self._pause_requested = p["start_paused"]
         self._paused = threading.Event()
         self._resume = threading.Event()
@@ -175,8 +182,8 @@ class SimNode(Node):
         self._acknowledged_frames.add(_ns(message.header.stamp))
         self.monitor.notify()
 
-    def on_joint_state(self, message: JointState) -> None:
-        self._latest_joint_state = max(self._latest_joint_state, _ns(message.header.stamp))
+    def on_tracked(self, message: JointState) -> None:
+        self._tracked[_ns(message.header.stamp)] = message
 
     def on_controller_state(self, message: ControllerState) -> None:
         with self._states_lock:
@@ -247,22 +254,16 @@ class SimNode(Node):
             t_ns = rig.time_ns
             exposed = schedule.exposure_due(k)
             if exposed:
-                # Rendered on a worker while the loop goes on (in order: the noise stays seeded per frame).
-                releases.append(
-                    (
-                        schedule.release_step(k),
-                        t_ns,
-                        self.renderer.submit(self.frame, rig.camera_pose(), t_ns),
-                    )
-                )
+                # Rendered and published on a worker while the loop goes on (one worker, in order: the noise
+                # stays seeded frame by frame); the tracker may start on it at once.
+                rendering = self.camera.submit(self.expose, rig.camera_pose(), t_ns)
+                releases.append((schedule.release_step(k), t_ns, rendering))
             if exposed or schedule.clock_due(k):
                 self.publish_truth(t_ns)
             while releases and releases[0][0] <= k:
-                _, _, rendering = releases.popleft()
+                _, stamp, rendering = releases.popleft()
                 image = rendering.result()
-                self.publish_frame(image)
                 if lockstep:
-                    stamp = _ns(image.header.stamp)
                     monitor.wait(
                         "tracker",
                         f"its /aruco/markers for the frame stamped {stamp * 1e-9:.3f} s",
@@ -271,6 +272,10 @@ class SimNode(Node):
                         who=lambda: self._publishers_of("/aruco/markers", "aruco_tracker"),
                     )
                     self._acknowledged_frames.discard(stamp)
+                tracked = self._tracked.pop(stamp, None)
+                if tracked is not None:  # none when the tracker did not find both bodies in the frame
+                    self.joint_state_publisher.publish(tracked)
+                    self._latest_joint_state = stamp
             newest_feedback = self._latest_joint_state  # the tracker published it before acknowledging
             if schedule.clock_due(k):
                 self.publish_clock()
@@ -332,6 +337,12 @@ class SimNode(Node):
         self.clock_state.restart_pacing()
 
     # -- outputs -------------------------------------------------------------------------------------
+    def expose(self, pose, t_ns: int) -> Image:
+        """Render the camera image of the plant's true pose exposed at t_ns (stamped with it), publish it."""
+        image = self.frame(pose, t_ns)
+        self.publish_frame(image)
+        return image
+
     def frame(self, pose, t_ns: int) -> Image:
         """The camera image of the plant's true pose exposed at t_ns (stamped with it)."""
         fields = array_to_image(self.rig.render(pose), "mono8")
@@ -348,9 +359,12 @@ class SimNode(Node):
         return image
 
     def publish_frame(self, image: Image) -> None:
-        self.camera_info.header.stamp = image.header.stamp
-        self.info_publisher.publish(self.camera_info)
-        self.image_publisher.publish(image)
+        if not rclpy.ok(context=self.context):
+            return
+        with self._frame_lock:  # the camera worker and the loop's resends share camera_info
+            self.camera_info.header.stamp = image.header.stamp
+            self.info_publisher.publish(self.camera_info)
+            self.image_publisher.publish(image)
 
     def publish_truth(self, t_ns: int) -> None:
         angles, rates = self.rig.true_angles()
@@ -409,7 +423,7 @@ class SimNode(Node):
         self._stop.set()
         self.monitor.stop()
         self._loop.join(timeout=5.0)
-        self.renderer.shutdown(wait=True, cancel_futures=True)
+        self.camera.shutdown(wait=True, cancel_futures=True)
         self.rig.stop()
         super().destroy_node()
 
