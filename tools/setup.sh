@@ -82,6 +82,11 @@ flock /tmp/colcon.lock colcon build --symlink-install --event-handlers console_d
 # 6. Fill numba's on-disk cache with the model's kernels (wrist_model/__pycache__ in the source tree, the one
 # the nodes load), so that no process compiles them: tens of seconds the first time, about a second after.
 say "numba kernel cache of wrist_model (compiles only what the cache lacks)"
+# The environment was sourced before the first build, when install/ did not exist yet: source it again.
+set +u
+# shellcheck source=tools/env.sh
+source "$repo/tools/env.sh"
+set -u
 "$venv/bin/python" -m wrist_model.warm_kernels \
   || echo "setup: WARNING: the wrist_model kernels did not compile (see above); the model runs on numpy" >&2
 say "ready: the workspace is built in ros_ws/install"
