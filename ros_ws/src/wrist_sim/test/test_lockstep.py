@@ -24,9 +24,9 @@ def test_frames_are_exposed_at_the_camera_rate_and_released_after_the_configured
     timing = LoopTiming(step=0.005, camera_rate=30.0, camera_latency=0.035, tracking_latency=0.015)
     schedule = Schedule(timing)
     exposures = [k for k in range(201) if schedule.exposure_due(k)]  # one second of steps
-    assert len(exposures) == 31  # t = 0 and every 1/30 s after, each at the first step at or after it
-    assert exposures[:4] == [0, 7, 14, 20]  # 0, 35, 70, 100 ms: at or after 0, 33.3, 66.7, 100 ms
-    assert all(k * 0.005 >= n / 30.0 - 1e-9 for n, k in enumerate(exposures))
+    assert len(exposures) == 30  # every 1/30 s, each at the first step at or after it; none at 0 (stamp 0)
+    assert exposures[:3] == [7, 14, 20]  # 35, 70, 100 ms: at or after 33.3, 66.7, 100 ms
+    assert all(k * 0.005 >= n / 30.0 - 1e-9 for n, k in enumerate(exposures, 1))
     assert schedule.release_step(7) == 7 + 10  # 50 ms of camera and tracking latency = 10 steps
 
 

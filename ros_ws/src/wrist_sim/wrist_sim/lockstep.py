@@ -3,7 +3,7 @@
 The rig advances in steps of ``step`` s of simulated time, t_k = k·step (integer nanoseconds on /clock),
 and moves on from t_k only once the loop has handled what t_k gave it. One cycle, at t_k:
 
-1. a frame is *exposed* when t_k reaches the next camera instant (n / camera_rate): the image of the plant
+1. a frame is *exposed* when t_k reaches the next camera instant (n / camera_rate, n ≥ 1): the image of the plant
    as it is at t_k, stamped t_k, rendered and published at once (on a worker, while the loop goes on), so
    the tracker works on it in parallel with the loop;
 2. a frame exposed at t_e is *released* at t_e + camera_latency + tracking_latency: the rig waits until the
@@ -97,7 +97,8 @@ class Schedule:
     def __init__(self, timing: LoopTiming) -> None:
         self.timing = timing
         self._camera_period_ns = NS / timing.camera_rate
-        self._exposures = 0  # frames exposed so far
+        # The first exposure is at 1 / camera_rate, not at 0: a zero stamp means "not stamped" in ROS.
+        self._exposures = 1  # index of the next camera instant
 
     def time_ns(self, k: int) -> int:
         return k * self.timing.step_ns
