@@ -50,7 +50,11 @@ from wrist_bringup.runner import GraphProcesses
 JOINTS = ["wrist_flexion", "wrist_deviation"]
 MOTIONS = ("flexion", "extension", "radial", "ulnar")
 CONTROLLERS = {"computed_torque": "computed_torque", "kinematic_pid": "pid"}  # study name -> node mode
-PLANTS = {"nominal": []}
+# The paper's named failure on its rig: springs softer than the controller's model, and the hand loaded.
+PLANTS = {
+    "nominal": [],
+    "mismatch": ["wrist_sim.spring_rate_factor=0.8", "wrist_sim.payload_mass=0.5"],
+}
 PAPER_TABLE_II = {  # settling time dc (s), SSE dc (deg), settling kc (s), SSE kc (deg)
     "ulnar": (3.18, 0.014, 5.74, 1.210),
     "radial": (3.41, 0.015, 5.33, 1.300),
@@ -65,13 +69,12 @@ class RunDegradedError(RuntimeError):
 
 
 class DemoProbe:
-    """An in-process node on sim time: records the graph's outputs, sends the program, pauses the rig."""
+    """An in-process node: records the graph's outputs, sends the program, pauses the rig."""
 
     def __init__(self, domain_id: int) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.parameter import Parameter
         from rclpy.qos import QoSProfile
         from sensor_msgs.msg import JointState
         from std_srvs.srv import SetBool
@@ -82,9 +85,8 @@ class DemoProbe:
         self.rclpy = rclpy
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node(
-            "wrist_demo", context=self.context, parameter_overrides=[Parameter("use_sim_time", value=True)]
-        )
+        # On the wall clock: it reads sim time from the stamps it records, and need not wake at every /clock.
+        self.node = rclpy.create_node("wrist_demo", context=self.context)
         self.recording = Recording()
         self.diagnostics: dict[str, dict[str, str]] = {}
         self.diagnostics_received = 0

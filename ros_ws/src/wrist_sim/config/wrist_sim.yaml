@@ -20,6 +20,9 @@ wrist_sim:
     # on the hand's mass (1.0 = the plant is the nominal model).
     spring_rate_factor: 1.0
     hand_mass_factor: 1.0
+    # A payload (kg) the hand holds at its centre of mass, which the controller's model does not know (the
+    # paper's hand is rated for 0.5 kg).
+    payload_mass: 0.0
     # Camera sensor noise (grey levels, standard deviation).
     noise_sigma: 2.0
     # Seed of the camera noise.

@@ -43,6 +43,14 @@ SPECS = (
     ),
     ParameterSpec("hand_mass_factor", "plant hand mass / nominal", minimum=0.0, maximum=10.0, read_only=True),
     ParameterSpec(
+        "payload_mass",
+        "mass held at the hand's centre of mass (unknown to the controller)",
+        minimum=0.0,
+        maximum=5.0,
+        unit="kg",
+        read_only=True,
+    ),
+    ParameterSpec(
         "noise_sigma", "camera noise", minimum=0.0, maximum=50.0, unit="grey levels", read_only=True
     ),
     ParameterSpec(

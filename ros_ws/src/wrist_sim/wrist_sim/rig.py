@@ -49,6 +49,9 @@ class RigConfig:
         0.2  # s (sim) without a valid frame before the emulated firmware disables the motors
     )
     command_latency: float = 0.0  # s (sim) from targets received by the emulated firmware to targets in force
+    payload_mass: float = (
+        0.0  # kg held at the hand's centre of mass (the controller's model does not know it)
+    )
 
 
 class SimulatedRig:
@@ -64,6 +67,8 @@ class SimulatedRig:
         self.config = config
         self.nominal_model = nominal = WristModel.from_yaml(config.wrist_config)
         self.plant = WristPlant.from_yaml(config.wrist_config, mismatch=config.mismatch, dt=config.dt)
+        if config.payload_mass:
+            self.plant.model.set_payload(config.payload_mass)  # raises naming a bad mass
         self.nominal_parameters = PlantParameters.from_wrist(nominal)
         if config.command_latency < 0.0:
             raise ValueError(f"command_latency must be >= 0 s, got {config.command_latency}")

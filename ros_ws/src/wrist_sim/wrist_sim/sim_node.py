@@ -83,6 +83,7 @@ class SimNode(Node):
                 seed=p["seed"],
                 firmware_watchdog=p["firmware_watchdog"],
                 command_latency=p["command_latency"],
+                payload_mass=p["payload_mass"],
             )
         ).start()
         self.schedule = Schedule(self.timing)
