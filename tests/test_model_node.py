@@ -4,6 +4,7 @@ markers and diagnostics are published, and the node survives all of it."""
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
@@ -116,3 +117,115 @@ def test_run_time_wrist_config_change_to_a_bad_file_is_refused(model_node, ros_n
     assert not response.results[0].successful
     assert "wrist_config" in response.results[0].reason
     assert model_node.alive
+
+
+def _ready_client(ros_node, srv_type, name, qos=None):
+    from harness import wait_until
+
+    client = ros_node.node.create_client(srv_type, name, **({"qos_profile": qos} if qos else {}))
+    wait_until(client.service_is_ready, 20.0, f"service {name}")
+    return client
+
+
+def _timed_call(ros_node, srv_type, name, request, timeout=20.0):
+    """(response, seconds from sending the request to its answer), the service already offered."""
+    from harness import wait_until
+
+    client = _ready_client(ros_node, srv_type, name)
+    try:
+        start = time.monotonic()
+        future = client.call_async(request)
+        wait_until(future.done, timeout, f"the response of {name}")
+        return future.result(), time.monotonic() - start
+    finally:
+        ros_node.node.destroy_client(client)
+
+
+def _finite_points(message: MarkerArray) -> bool:
+    values = []
+    for m in message.markers:
+        values += [m.pose.position.x, m.pose.position.y, m.pose.position.z, m.pose.orientation.w]
+        values += [v for p in m.points for v in (p.x, p.y, p.z)]
+    return all(math.isfinite(v) for v in values)
+
+
+@pytest.mark.parametrize("field", ["q", "qd", "tensions", "all"])
+def test_1e300_inputs_get_success_false_with_a_reason_and_the_markers_stay_finite(
+    model_node, ros_node, field
+):
+    markers = ros_node.collect(MarkerArray, "/wrist_model/markers")
+    huge = {"q": [1e300] * N_DOF, "qd": [1e300] * N_DOF, "tensions": [1e300] * 5}
+    kwargs = huge if field == "all" else {field: huge[field]}
+    response, _ = _timed_call(
+        ros_node, ComputeDynamics, "/wrist_model/compute_dynamics", _dynamics_request(**kwargs)
+    )
+    assert not response.success
+    expected = {"q": "q is outside the wrist's domain", "qd": "qd is outside", "tensions": "stall tension"}
+    assert expected["q" if field == "all" else field] in response.message
+    assert len(response.mass.data) == 0 and len(response.tendon_lengths) == 0  # no numbers to misread
+    seen = len(markers.snapshot())
+    later = markers.wait_for(seen + 3, timeout=10.0)  # markers published after the refusal
+    assert all(_finite_points(m) for m in later)
+    good = ros_node.call(ComputeDynamics, "/wrist_model/compute_dynamics", _dynamics_request(), timeout=20.0)
+    assert good.success and model_node.alive
+
+
+def test_a_huge_payload_is_refused_quickly_and_the_node_keeps_answering(model_node, ros_node):
+    request = ComputeStatics.Request(tensions=[2.0] * 5, payload_mass=1e6)
+    response, seconds = _timed_call(ros_node, ComputeStatics, "/wrist_model/compute_statics", request)
+    assert not response.success
+    assert "payload_mass" in response.message and "exceeds" in response.message
+    assert seconds < 1.0, f"the refusal took {seconds:.2f} s"  # it computed nothing (6.4 s before)
+    good, seconds = _timed_call(
+        ros_node, ComputeDynamics, "/wrist_model/compute_dynamics", _dynamics_request()
+    )
+    assert good.success and seconds < 1.0
+
+
+def test_200_concurrent_calls_are_all_answered(model_node, ros_node):
+    """20 clients (rclpy's default QoS each) send 10 requests each at once, 200 in flight at the node:
+    dynamics and statics, good and refused. Every one gets its answer (a result or a reason) in time."""
+    from harness import wait_until
+
+    good_dynamics = _dynamics_request()
+    bad_dynamics = _dynamics_request(q=[1e300] * N_DOF)
+    good_statics = ComputeStatics.Request(tensions=[2.0, 15.0, 2.0, 2.0, 15.0], payload_mass=0.2)
+    bad_statics = ComputeStatics.Request(tensions=[2.0] * 5, payload_mass=1e6)
+    plan = []  # (client, request, expected success)
+    for k in range(20):
+        if k % 4 == 3:
+            client = _ready_client(ros_node, ComputeStatics, "/wrist_model/compute_statics")
+            plan += [(client, good_statics if i % 2 else bad_statics, bool(i % 2)) for i in range(10)]
+        else:
+            client = _ready_client(ros_node, ComputeDynamics, "/wrist_model/compute_dynamics")
+            plan += [(client, good_dynamics if i % 3 else bad_dynamics, bool(i % 3)) for i in range(10)]
+    start = time.monotonic()
+    futures = [client.call_async(request) for client, request, _ in plan]
+    deadline = 30.0
+    try:
+        wait_until(lambda: all(f.done() for f in futures), deadline, "200 answers")
+    except AssertionError:
+        answered = sum(f.done() for f in futures)
+        raise AssertionError(f"only {answered} of 200 concurrent calls answered in {deadline} s") from None
+    elapsed = time.monotonic() - start
+    print(f"200 concurrent calls answered in {elapsed:.2f} s")
+    for future, (_, _, expected) in zip(futures, plan, strict=True):
+        response = future.result()
+        assert response.success == expected, response.message
+        assert response.success or response.message
+    assert model_node.alive
+
+
+def test_the_payload_bound_is_a_parameter(model_node, ros_node):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    request = ComputeStatics.Request(tensions=[2.0] * 5, payload_mass=1.5)
+    refused = ros_node.call(ComputeStatics, "/wrist_model/compute_statics", request, timeout=20.0)
+    assert not refused.success and "exceeds 1 kg" in refused.message
+    value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=2.0)
+    change = SetParameters.Request(parameters=[Parameter(name="max_payload_mass", value=value)])
+    result = ros_node.call(SetParameters, "/wrist_model/set_parameters", change, timeout=20.0)
+    assert result.results[0].successful, result.results[0].reason
+    answered = ros_node.call(ComputeStatics, "/wrist_model/compute_statics", request, timeout=20.0)
+    assert answered.success, answered.message  # upright, symmetric tensions: it just sinks a little

@@ -13,3 +13,15 @@ wrist_model:
     diagnostics_period: 0.5
     # Residual tolerance of the statics Newton solver, relative to the elastic force scale.
     statics_tolerance: 1.0e-10
+    # Wall time (s) one statics request may take (a typical solve takes 1-3 ms, a hard one ~20 ms); beyond
+    # it the answer is success=false saying how far the load stepping got.
+    statics_time_budget: 0.25
+    # Largest tendon tension (N) a request may carry. 0: the motors' stall tension in the wrist description,
+    # motors.max_torque / motors.spool_radius (43.75 N by default): no motor can pull harder.
+    max_tension: 0.0
+    # Largest statics payload (kg). 0: twice the wrist description's design payload hand.max_payload (1 kg).
+    max_payload_mass: 0.0
+    # Not parameters, derived from the wrist description's geometry (wrist_model/service.py RequestLimits):
+    # q (requests and statics results) must keep every disc rim's stretch nu +- |kappa| r within
+    # [disc_thickness / pitch, 1 + disc_gap / pitch] (rims neither touching nor a gap more than doubled), and
+    # no strain rate in qd may sweep that range faster than 1 ms.

@@ -134,3 +134,16 @@ def test_precurved_rod_rests_on_its_reference_arc():
     np.testing.assert_allclose(q, 0.0, atol=1e-14)
     arc = [(1 - np.cos(kappa * length)) / kappa, 0.0, np.sin(kappa * length) / kappa]
     np.testing.assert_allclose(rod.pose(q, 1.0)[:3, 3], arc, atol=1e-14)
+
+
+def test_statics_stop_at_their_budgets():
+    from wrist_model import WristModel
+    from wrist_model.statics import StaticsBudgetError
+
+    wrist = WristModel.from_yaml()
+    tensions = wrist.motor_tensions([2.0, 15.0, 2.0, 15.0], 2.0)
+    with pytest.raises(StaticsBudgetError, match="budget of 2 Newton iterations"):
+        wrist.statics(tensions, max_total_iterations=2)
+    with pytest.raises(StaticsBudgetError, match="time budget"):
+        wrist.statics(tensions, time_budget=1e-9)
+    wrist.statics(tensions, time_budget=10.0, max_total_iterations=1000)  # enough: no error

@@ -3,7 +3,13 @@
 Services   /wrist_model/compute_dynamics (wrist_interfaces/ComputeDynamics): q, q̇, tensions -> M, C, K, D, B,
            F, tendon lengths, tip pose; /wrist_model/compute_statics (wrist_interfaces/ComputeStatics):
            tensions, payload -> q, tip pose, wrist angles, tendon lengths. Bad requests get success=false and
-           a message (wrist_model.service); they are counted in /diagnostics.
+           a message (wrist_model.service): malformed ones, ones outside the wrist's physical domain
+           (service.RequestLimits: tensions up to the stall tension, payload up to twice the design payload,
+           configurations whose disc rims neither touch nor gape), results that are not finite or leave that
+           domain, statics over their time budget. They are counted in /diagnostics.
+           Both services take a deep request queue (SERVICE_QUEUE_DEPTH; rclpy's default keeps only the last
+           10 and silently drops the rest of a burst) and run in their own callback groups on a
+           multi-threaded executor, so a long statics solve blocks neither dynamics, markers nor diagnostics.
 Publishes  /wrist_model/markers (visualization_msgs/MarkerArray: discs, backbone, tendons of the last
            computed configuration), /diagnostics (diagnostic_msgs/DiagnosticArray).
 """
@@ -19,18 +25,29 @@ from ament_index_python.packages import get_package_share_directory
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import Marker, MarkerArray
 
 from wrist_interfaces.msg import Matrix
 from wrist_interfaces.srv import ComputeDynamics, ComputeStatics
 from wrist_model import compiled
 from wrist_model.se3 import log_so3
-from wrist_model.service import ModelService
+from wrist_model.service import ModelService, RequestLimits
 from wrist_model.wrist import WristModel
 
 NODE_NAME = "wrist_model"
+# Requests a service keeps queued (and responses it keeps until delivered): a burst of this many concurrent
+# calls is answered in full; rclpy's default service QoS keeps the last 10 and drops the rest silently.
+SERVICE_QUEUE_DEPTH = 1000
+SERVICE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=SERVICE_QUEUE_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 
 
 def installed_defaults() -> dict:
@@ -52,7 +69,21 @@ PARAMETERS = {
     "markers_period": _descriptor("/wrist_model/markers period (s)", floating=(0.02, 10.0)),
     "diagnostics_period": _descriptor("/diagnostics period (s)", floating=(0.05, 1.0)),
     "statics_tolerance": _descriptor("statics residual tolerance (relative)", floating=(1e-14, 1e-3)),
+    "statics_time_budget": _descriptor(
+        "wall time (s) a statics request may take; beyond it the answer is a failure saying how far it got",
+        floating=(0.001, 10.0),
+    ),
+    "max_tension": _descriptor(
+        "largest tendon tension (N) a request may carry; 0 = the motors' stall tension of the wrist "
+        "description (motors.max_torque / motors.spool_radius)",
+        floating=(0.0, 10000.0),
+    ),
+    "max_payload_mass": _descriptor(
+        "largest statics payload (kg); 0 = twice the wrist description's hand.max_payload",
+        floating=(0.0, 1000.0),
+    ),
 }
+LIMIT_PARAMETERS = ("statics_time_budget", "max_tension", "max_payload_mass")
 
 
 def matrix_msg(array: np.ndarray) -> Matrix:
@@ -79,55 +110,88 @@ class ModelNode(Node):
         defaults = installed_defaults()
         for name, descriptor in PARAMETERS.items():
             self.declare_parameter(name, defaults[name], descriptor)
+        model = self._load_model(self.get_parameter("wrist_config").value)
+        limit_values = {name: self.get_parameter(name).value for name in LIMIT_PARAMETERS}
         self.service_core = ModelService(
-            self._load_model(self.get_parameter("wrist_config").value),
-            self.get_parameter("statics_tolerance").value,
+            model, self.get_parameter("statics_tolerance").value, self._limits(model, limit_values)
         )
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_service(ComputeDynamics, "/wrist_model/compute_dynamics", self._compute_dynamics)
-        self.create_service(ComputeStatics, "/wrist_model/compute_statics", self._compute_statics)
+        # dynamics and the markers (the dynamics model) / statics (its own model) / the rest (default group)
+        self.dynamics_group = MutuallyExclusiveCallbackGroup()
+        self.statics_group = MutuallyExclusiveCallbackGroup()
+        self.create_service(
+            ComputeDynamics,
+            "/wrist_model/compute_dynamics",
+            self._compute_dynamics,
+            qos_profile=SERVICE_QOS,
+            callback_group=self.dynamics_group,
+        )
+        self.create_service(
+            ComputeStatics,
+            "/wrist_model/compute_statics",
+            self._compute_statics,
+            qos_profile=SERVICE_QOS,
+            callback_group=self.statics_group,
+        )
         self.markers_publisher = self.create_publisher(MarkerArray, "/wrist_model/markers", 10)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.markers_timer = self.create_timer(
-            self.get_parameter("markers_period").value, self._publish_markers
-        )
+        self.markers_timer = self._markers_timer(self.get_parameter("markers_period").value)
         self.diagnostics_timer = self.create_timer(
             self.get_parameter("diagnostics_period").value, self._publish_diagnostics
         )
+        self._markers_withheld = False
+        limits = self.service_core.limits
         self.get_logger().info(
-            f"wrist model ready: {self.service_core.model.n_dof} DOF, 5 tendons, "
-            f"numerics {compiled.describe()}"
+            f"wrist model ready: {model.n_dof} DOF, 5 tendons, numerics {compiled.describe()}; requests "
+            f"refused beyond {limits.max_tension:.4g} N, {limits.max_payload_mass:.4g} kg, statics budget "
+            f"{limits.statics_time_budget:.3g} s"
         )
 
     @staticmethod
     def _load_model(path: str) -> WristModel:
         return WristModel.from_yaml(path or None)
 
+    @staticmethod
+    def _limits(model: WristModel, values: dict) -> RequestLimits:
+        """The request limits of ``model``, with the parameters that are set (0 = derived) in place."""
+        return RequestLimits.from_wrist(model, **{k: (v if v > 0.0 else None) for k, v in values.items()})
+
+    def _markers_timer(self, period: float):
+        return self.create_timer(float(period), self._publish_markers, callback_group=self.dynamics_group)
+
     def _on_set_parameters(self, parameters) -> SetParametersResult:
-        for parameter in parameters:
+        core = self.service_core
+        model, limits = core.model, None
+        values = {name: self.get_parameter(name).value for name in LIMIT_PARAMETERS}
+        for parameter in parameters:  # first everything that may be refused, then apply
             if parameter.name == "wrist_config":
                 try:
                     model = self._load_model(parameter.value)
                 except (ValueError, OSError) as error:
                     return SetParametersResult(successful=False, reason=f"wrist_config: {error}")
-                self.service_core.model = model
-                self.service_core.last_q = np.zeros(model.n_dof)
-            elif parameter.name == "base_frame":
-                if not str(parameter.value).strip():
-                    return SetParametersResult(
-                        successful=False, reason="base_frame must be a non-empty frame id"
-                    )
-            elif parameter.name == "statics_tolerance":
+            elif parameter.name in LIMIT_PARAMETERS:
+                values[parameter.name] = float(parameter.value)
+            elif parameter.name == "base_frame" and not str(parameter.value).strip():
+                return SetParametersResult(successful=False, reason="base_frame must be a non-empty frame id")
+        if model is not core.model or any(p.name in LIMIT_PARAMETERS for p in parameters):
+            try:
+                limits = self._limits(model, values)
+            except (ValueError, KeyError) as error:
+                return SetParametersResult(successful=False, reason=f"request limits: {error}")
+        for parameter in parameters:
+            if parameter.name == "statics_tolerance":
                 self.service_core.statics_tolerance = float(parameter.value)
             elif parameter.name == "markers_period":
-                self._reset_timer("markers_timer", parameter.value, self._publish_markers)
+                self.destroy_timer(self.markers_timer)
+                self.markers_timer = self._markers_timer(parameter.value)
             elif parameter.name == "diagnostics_period":
-                self._reset_timer("diagnostics_timer", parameter.value, self._publish_diagnostics)
+                self.destroy_timer(self.diagnostics_timer)
+                self.diagnostics_timer = self.create_timer(float(parameter.value), self._publish_diagnostics)
+        if model is not core.model:
+            core.set_model(model, limits)
+        elif limits is not None:
+            core.limits = limits
         return SetParametersResult(successful=True)
-
-    def _reset_timer(self, attribute: str, period: float, callback) -> None:
-        self.destroy_timer(getattr(self, attribute))
-        setattr(self, attribute, self.create_timer(float(period), callback))
 
     # -- services ---------------------------------------------------------------------------------------
     def _compute_dynamics(self, request, response):
@@ -142,7 +206,9 @@ class ModelNode(Node):
             response.tendon_lengths = answer.tendon_lengths.tolist()
             response.tip_pose = pose_msg(answer.tip_pose)
         else:
-            self.get_logger().warning(f"compute_dynamics refused: {answer.message}")
+            self.get_logger().warning(  # a burst of bad requests: one line a second, all counted
+                f"compute_dynamics refused: {answer.message}", throttle_duration_sec=1.0
+            )
         return response
 
     def _compute_statics(self, request, response):
@@ -154,12 +220,18 @@ class ModelNode(Node):
             response.wrist_flexion, response.wrist_deviation, response.wrist_torsion = answer.angles
             response.tendon_lengths = answer.tendon_lengths.tolist()
         else:
-            self.get_logger().warning(f"compute_statics refused: {answer.message}")
+            self.get_logger().warning(f"compute_statics refused: {answer.message}", throttle_duration_sec=1.0)
         return response
 
     # -- publications -----------------------------------------------------------------------------------
     def _publish_markers(self) -> None:
         geometry = self.service_core.geometry()
+        if geometry is None:  # never publish a non-finite point; say so once per episode
+            if not self._markers_withheld:
+                self.get_logger().warning("markers withheld: the configuration's geometry is not finite")
+            self._markers_withheld = True
+            return
+        self._markers_withheld = False
         frame = self.get_parameter("base_frame").value
         stamp = self.get_clock().now().to_msg()
         radius = float(self.service_core.model.config["geometry"]["disc_radius"])
@@ -214,6 +286,9 @@ class ModelNode(Node):
             "statics_refused": stats.refused["compute_statics"],
             "last_dynamics_ms": 1e3 * stats.last_duration.get("compute_dynamics", float("nan")),
             "last_statics_ms": 1e3 * stats.last_duration.get("compute_statics", float("nan")),
+            "max_tension_N": self.service_core.limits.max_tension,
+            "max_payload_kg": self.service_core.limits.max_payload_mass,
+            "statics_time_budget_s": self.service_core.limits.statics_time_budget,
         }
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         message = DiagnosticArray(status=[status])
@@ -223,16 +298,20 @@ class ModelNode(Node):
 
 def main(args=None) -> None:
     rclpy.init(args=args)
-    node = None
+    node = executor = None
     try:
         node = ModelNode()
-        rclpy.spin(node)
+        executor = MultiThreadedExecutor(num_threads=3)  # dynamics, statics and the rest side by side
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, OSError) as error:  # a wrist_config that does not load: say which and why, exit 1
         rclpy.logging.get_logger(NODE_NAME).fatal(f"cannot start: {error}")
         raise SystemExit(1) from None
     finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=5.0)
         if node is not None:
             node.destroy_node()
         if rclpy.ok():

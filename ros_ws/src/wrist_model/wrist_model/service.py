@@ -1,23 +1,137 @@
 """ROS-free core of the model node: validate requests, evaluate the wrist model, count what happened.
 
 Every request gets an answer: either the result, or ``success=False`` with a message that names the field
-and says what was expected. Nothing raised by the model escapes (the node never dies on input).
+and says what was expected. Nothing raised by the model escapes (the node never dies on input), and no
+answer lies: a request outside the wrist's physical domain (``RequestLimits``) is refused before anything is
+computed, and a result that is not finite or leaves that domain is a failure with the reason, never a
+success. Statics run under a time budget.
+
+Thread safety: ``compute_dynamics`` (and ``geometry``) and ``compute_statics`` each use their own copy of the
+model (statics change the payload body of theirs), so one dynamics caller and one statics caller may run at
+the same time; two callers of the same one must not (the node gives each its own mutually exclusive
+callback group). The counters are guarded by a lock.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .wrist import WristModel
 
+PAYLOAD_MARGIN = 2.0  # the payload bound is this many times the hand's design payload (hand.max_payload)
+RATE_TIME = 1e-3  # s: no strain sweeps its whole range faster (the stiffest mode of the wrist: 1/ω ≈ 1.5 ms)
+STATICS_TIME_BUDGET = 0.25  # s of wall time per statics request (a typical solve: 1-3 ms, a hard one ~20)
+STRAIN_NAMES = ("κx", "κy", "κz", "νx", "νy", "νz")  # the six strains, in the model's order
+
 
 class RequestError(ValueError):
     """A request field is malformed (wrong length, not finite, out of range)."""
+
+
+class ResultError(RuntimeError):
+    """The model's answer is not finite or leaves the wrist's domain: reported as a failure, not a result."""
+
+
+@dataclass(frozen=True)
+class RequestLimits:
+    """The physical domain of requests and results, derived from the wrist description (``from_wrist``).
+
+    * tensions: 0 ≤ τ ≤ ``max_tension``, the motors' stall tension motors.max_torque / motors.spool_radius
+      (43.75 N for the default wrist; the plant saturates there too): no motor can pull harder.
+    * payload: 0 ≤ m ≤ ``max_payload_mass``, ``PAYLOAD_MARGIN`` × hand.max_payload (2 × 0.5 = 1 kg).
+    * configuration q (requests and statics results): at every grid node the stretch of the section's rim,
+      ν ± |κ_xy| r with r the disc radius, lies in [``min_stretch``, ``max_stretch``]. ``min_stretch`` =
+      disc_thickness / pitch (0.2: the gap between two discs closed, rim on rim; the model has no contact),
+      ``max_stretch`` = 1 + disc_gap / pitch (1.8: the gap doubled). Torsion |κ_z| ≤ ``max_curvature`` =
+      (1 − min_stretch) / r (16 /m, the bending that closes a rim at rest length), shear |ν_x|, |ν_y| ≤ 1.
+    * rates q̇: no strain rate sweeps its whole range in less than ``RATE_TIME`` (1 ms).
+    """
+
+    max_tension: float  # N
+    max_payload_mass: float  # kg
+    disc_radius: float  # m
+    min_stretch: float
+    max_stretch: float
+    max_curvature: float  # 1/m
+    max_shear: float = 1.0
+    rate_time: float = RATE_TIME  # s
+    statics_time_budget: float = STATICS_TIME_BUDGET  # s
+
+    @classmethod
+    def from_wrist(cls, model: WristModel, **overrides) -> RequestLimits:
+        """The limits of ``model``'s description; ``overrides`` (None values ignored) replace any field."""
+        config = model.config
+        geometry, motors = config["geometry"], config["motors"]
+        radius = float(geometry["disc_radius"])
+        min_stretch = float(geometry["disc_thickness"]) / model.pitch
+        limits = cls(
+            max_tension=float(motors["max_torque"]) / float(motors["spool_radius"]),
+            max_payload_mass=PAYLOAD_MARGIN * float(config["hand"]["max_payload"]),
+            disc_radius=radius,
+            min_stretch=min_stretch,
+            max_stretch=1.0 + float(geometry["disc_gap"]) / model.pitch,
+            max_curvature=(1.0 - min_stretch) / radius,
+        )
+        changes = {k: float(v) for k, v in overrides.items() if v is not None}
+        for name, value in changes.items():
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"request limit {name} must be finite and > 0, got {value}")
+        return replace(limits, **changes)
+
+    def strain_violation(self, strain: np.ndarray, s: np.ndarray) -> str:
+        """'' if the strains (N, 6) at the nodes s (N,) lie in the domain, else what leaves it and where."""
+        if not np.all(np.isfinite(strain)):
+            return "its strains are not finite (the coordinates overflow)"
+        bend = np.hypot(strain[:, 0], strain[:, 1])
+        stretch = strain[:, 5]
+        rim_low, rim_high = stretch - bend * self.disc_radius, stretch + bend * self.disc_radius
+        shear = np.abs(strain[:, 3:5]).max(axis=1)
+        checks = (
+            (
+                rim_low < self.min_stretch,
+                rim_low,
+                f"the rim stretch ν − |κ| r falls below {self.min_stretch:.3g} "
+                "(the discs' rims would touch; the model has no contact)",
+            ),
+            (
+                rim_high > self.max_stretch,
+                rim_high,
+                f"the rim stretch ν + |κ| r exceeds {self.max_stretch:.3g} (a gap more than doubled)",
+            ),
+            (
+                np.abs(strain[:, 2]) > self.max_curvature,
+                strain[:, 2],
+                f"the torsion exceeds {self.max_curvature:.3g} /m",
+            ),
+            (shear > self.max_shear, shear, f"the shear exceeds {self.max_shear:.3g}"),
+        )
+        for bad, value, what in checks:
+            if np.any(bad):
+                k = int(np.argmax(bad))
+                return f"at s = {s[k]:.3g} {what}: {value[k]:.4g}"
+        return ""
+
+    def rate_violation(self, strain_rate: np.ndarray, s: np.ndarray) -> str:
+        """'' if the strain rates (N, 6) at the nodes are within the rate bound, else what exceeds it."""
+        bending = 2.0 * self.max_curvature / self.rate_time
+        stretching = (self.max_stretch - self.min_stretch) / self.rate_time
+        bound = np.array([bending, bending, bending, stretching, stretching, stretching])
+        if not np.all(np.isfinite(strain_rate)):
+            return "its strain rates are not finite (the rates overflow)"
+        bad = np.abs(strain_rate) > bound
+        if not np.any(bad):
+            return ""
+        k, component = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        return (
+            f"at s = {s[k]:.3g} the rate of {STRAIN_NAMES[component]} is {strain_rate[k, component]:.4g} /s, "
+            f"beyond {bound[component]:.4g} /s (its whole range in {self.rate_time * 1e3:.3g} ms)"
+        )
 
 
 @dataclass
@@ -61,69 +175,152 @@ def _vector(values, name: str, length: int) -> np.ndarray:
     return array
 
 
+def _finite(name: str, value) -> None:
+    if not np.all(np.isfinite(value)):
+        raise ResultError(f"the model's {name} is not finite (NaN or inf): no result")
+
+
 class ModelService:
     """Holds the wrist model and answers compute_dynamics / compute_statics requests."""
 
-    def __init__(self, model: WristModel, statics_tolerance: float = 1e-10) -> None:
-        self.model = model
+    def __init__(
+        self, model: WristModel, statics_tolerance: float = 1e-10, limits: RequestLimits | None = None
+    ) -> None:
         self.statics_tolerance = statics_tolerance
         self.stats = ServiceStats()
-        self.last_q = np.zeros(model.n_dof)  # shown by the markers
+        self._lock = threading.Lock()
+        self.set_model(model, limits)
 
+    def set_model(self, model: WristModel, limits: RequestLimits | None = None) -> None:
+        """Use ``model`` (and a copy of it for statics) from the next request on; limits default to its own."""
+        statics_model = WristModel(model.config) if isinstance(model, WristModel) else model
+        self.limits = limits or RequestLimits.from_wrist(model)
+        self.model, self.statics_model = model, statics_model
+        self.last_q = np.zeros(model.n_dof)  # shown by the markers; only ever a configuration in the domain
+
+    # -- requests ---------------------------------------------------------------------------------------
     def _tensions(self, values) -> np.ndarray:
         tensions = _vector(values, "tensions", self.model.n_tendons)
         if np.any(tensions < 0.0):
             raise RequestError(f"tensions must be >= 0 N (tendons only pull), got {tensions.tolist()}")
+        limit = self.limits.max_tension
+        if np.any(tensions > limit):
+            k = int(np.argmax(tensions > limit))
+            raise RequestError(
+                f"tensions[{k}] = {tensions[k]:.4g} N exceeds {limit:.4g} N, the motors' stall tension "
+                "(motors.max_torque / motors.spool_radius): no motor can pull harder"
+            )
         return tensions
 
-    def _refuse(self, service: str, error: Exception) -> str:
-        self.stats.refused[service] += 1
-        self.stats.last_error = f"{service}: {error}"
-        return str(error)
+    def _configuration(self, model: WristModel, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        n = model.n_dof
+        q_vec, qd_vec = _vector(q, "q", n), _vector(qd, "qd", n)
+        grid = model.grid
+        violation = self.limits.strain_violation(grid.Phi @ q_vec + grid.xi_star, grid.s)
+        if violation:
+            raise RequestError(f"q is outside the wrist's domain: {violation}")
+        violation = self.limits.rate_violation(grid.Phi @ qd_vec, grid.s)
+        if violation:
+            raise RequestError(f"qd is outside the wrist's domain: {violation}")
+        return q_vec, qd_vec
 
+    def _payload(self, payload_mass) -> float:
+        payload = float(payload_mass)
+        if not math.isfinite(payload) or payload < 0.0:
+            raise RequestError(f"payload_mass must be finite and >= 0 kg, got {payload_mass}")
+        limit = self.limits.max_payload_mass
+        if payload > limit:
+            raise RequestError(
+                f"payload_mass {payload:.4g} kg exceeds {limit:.4g} kg ({PAYLOAD_MARGIN:g} x the hand's design "
+                "payload, hand.max_payload)"
+            )
+        return payload
+
+    def _refuse(self, service: str, error: Exception) -> str:
+        message = str(error) or type(error).__name__
+        with self._lock:
+            self.stats.refused[service] += 1
+            self.stats.last_error = f"{service}: {message}"
+        return message
+
+    def _count(self, service: str) -> None:
+        with self._lock:
+            self.stats.calls[service] += 1
+
+    def _done(self, service: str, start: float, q: np.ndarray) -> None:
+        with self._lock:
+            self.stats.last_duration[service] = time.perf_counter() - start
+            self.last_q = q
+
+    # -- services ---------------------------------------------------------------------------------------
     def compute_dynamics(self, q, qd, tensions) -> DynamicsAnswer:
         """M, C, K, D, B, F, tendon lengths and tip pose at (q, q̇, τ)."""
-        self.stats.calls["compute_dynamics"] += 1
+        self._count("compute_dynamics")
         start = time.perf_counter()
+        model = self.model
         try:
-            n = self.model.n_dof
-            q_vec, qd_vec = _vector(q, "q", n), _vector(qd, "qd", n)
-            dyn = self.model.dynamics(q_vec, qd_vec, self._tensions(tensions))
+            q_vec, qd_vec = self._configuration(model, q, qd)
+            dyn = model.dynamics(q_vec, qd_vec, self._tensions(tensions))
+            for name in ("M", "C", "K", "D", "B", "F", "tendon_lengths", "tip_pose"):
+                _finite(name, getattr(dyn, name))
+            if np.any(dyn.tendon_lengths <= 0.0):
+                raise ResultError(f"the model's tendon lengths are not all positive: {dyn.tendon_lengths}")
+            try:
+                np.linalg.cholesky(dyn.M)
+            except np.linalg.LinAlgError:
+                raise ResultError("the model's mass matrix is not positive definite: no result") from None
         except Exception as error:  # every request gets an answer; the message says what was wrong
             return DynamicsAnswer(False, self._refuse("compute_dynamics", error))
-        self.last_q = q_vec
-        self.stats.last_duration["compute_dynamics"] = time.perf_counter() - start
+        self._done("compute_dynamics", start, q_vec)
         return DynamicsAnswer(
             True, "", dyn.M, dyn.C, dyn.K, dyn.D, dyn.B, dyn.F, dyn.tendon_lengths, dyn.tip_pose
         )
 
     def compute_statics(self, tensions, payload_mass: float) -> StaticsAnswer:
         """Equilibrium q, tip pose, wrist angles and tendon lengths under τ and a payload at the hand."""
-        self.stats.calls["compute_statics"] += 1
+        self._count("compute_statics")
         start = time.perf_counter()
+        model = self.statics_model
         try:
             tension_vec = self._tensions(tensions)
-            if not math.isfinite(payload_mass) or payload_mass < 0.0:
-                raise RequestError(f"payload_mass must be finite and >= 0 kg, got {payload_mass}")
-            q = self.model.statics(tension_vec, payload_mass=float(payload_mass), tol=self.statics_tolerance)
-        except Exception as error:  # includes StaticsConvergenceError: its message says how far it got
+            payload = self._payload(payload_mass)
+            q = model.statics(
+                tension_vec,
+                payload_mass=payload,
+                tol=self.statics_tolerance,
+                time_budget=self.limits.statics_time_budget,
+            )  # StaticsConvergenceError (and StaticsBudgetError) messages say how far it got
+            _finite("equilibrium q", q)
+            grid = model.grid
+            violation = self.limits.strain_violation(grid.Phi @ q + grid.xi_star, grid.s)
+            if violation:
+                raise ResultError(f"the equilibrium is outside the wrist's domain: {violation}")
+            tip_pose, angles = model.pose(q, 1.0), model.wrist_angles(q)
+            lengths = model.tendon_lengths(q)
+            for name, value in (
+                ("tip pose", tip_pose),
+                ("wrist angles", angles),
+                ("tendon lengths", lengths),
+            ):
+                _finite(name, value)
+        except Exception as error:
             return StaticsAnswer(False, self._refuse("compute_statics", error))
-        self.last_q = q
-        self.stats.last_duration["compute_statics"] = time.perf_counter() - start
-        return StaticsAnswer(
-            True,
-            "",
-            q,
-            self.model.pose(q, 1.0),
-            self.model.wrist_angles(q),
-            self.model.tendon_lengths(q),
-        )
+        self._done("compute_statics", start, q)
+        return StaticsAnswer(True, "", q, tip_pose, angles, lengths)
 
-    def geometry(self, q=None) -> dict[str, np.ndarray]:
-        """Disc poses (n, 4, 4), backbone points (m, 3) and tendon paths (5, m, 3) for the markers."""
+    def geometry(self, q=None) -> dict[str, np.ndarray] | None:
+        """Disc poses (n, 4, 4), backbone points (m, 3) and tendon paths (5, m, 3) for the markers; None if
+        any of it is not finite (markers never carry a non-finite point)."""
+        model = self.model
         q = self.last_q if q is None else q
-        kin = self.model.kinematics(q)
-        backbone = kin.g[:, :3, 3]
-        offsets = [t.offset(self.model.grid.s) for t in self.model.tendons]  # (m, 3) each, section frame
-        paths = np.stack([backbone + np.einsum("nij,nj->ni", kin.g[:, :3, :3], d) for d in offsets])
-        return {"discs": self.model.disc_poses(q), "backbone": backbone, "tendons": paths}
+        if np.shape(q) != (model.n_dof,):  # the model was just swapped: show its rest shape
+            q = np.zeros(model.n_dof)
+        try:
+            kin = model.kinematics(q)
+            backbone = kin.g[:, :3, 3]
+            offsets = [t.offset(model.grid.s) for t in model.tendons]  # (m, 3) each, section frame
+            paths = np.stack([backbone + np.einsum("nij,nj->ni", kin.g[:, :3, :3], d) for d in offsets])
+            geometry = {"discs": model.disc_poses(q), "backbone": backbone, "tendons": paths}
+        except (ValueError, ArithmeticError):  # a q that is not finite
+            return None
+        return geometry if all(np.all(np.isfinite(v)) for v in geometry.values()) else None

@@ -1,10 +1,12 @@
 """Static equilibrium K q = B(q) τ + F(q) (eq. 12 with q̇ = q̈ = 0) by Newton's method with the analytic
 Jacobian ∂r/∂q = K − ∂(Bτ)/∂q − ∂F/∂q, and load stepping: the loads are scaled by λ ∈ (0, 1], λ growing
-from the last converged state; a failed step is halved. Failure raises ``StaticsConvergenceError``.
+from the last converged state; a failed step is halved. Failure raises ``StaticsConvergenceError``; a solve that
+exceeds its time or iteration budget raises ``StaticsBudgetError`` (a subclass), saying how far it got.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,6 +14,37 @@ import numpy as np
 
 class StaticsConvergenceError(RuntimeError):
     """Newton's method did not reach equilibrium; the message says how far the load stepping got."""
+
+
+class StaticsBudgetError(StaticsConvergenceError):
+    """The solve was stopped at its time or iteration budget; the message says which and how far it got."""
+
+
+class _Budget:
+    """Wall-time and total Newton-iteration budget of one solve (None: unbounded)."""
+
+    def __init__(self, time_budget: float | None, max_total_iterations: int | None) -> None:
+        for name, value in (("time_budget", time_budget), ("max_total_iterations", max_total_iterations)):
+            if value is not None and not value > 0:
+                raise ValueError(f"statics {name} must be > 0 (or None), got {value}")
+        self.time_budget, self.max_total_iterations = time_budget, max_total_iterations
+        self.start = time.monotonic()
+        self.iterations = 0
+
+    def spend(self, reached: float) -> None:
+        """Count one Newton iteration; raise StaticsBudgetError once a budget is exhausted."""
+        self.iterations += 1
+        elapsed = time.monotonic() - self.start
+        if self.time_budget is not None and elapsed > self.time_budget:
+            what = f"its time budget of {self.time_budget:.3g} s"
+        elif self.max_total_iterations is not None and self.iterations > self.max_total_iterations:
+            what = f"its budget of {self.max_total_iterations} Newton iterations"
+        else:
+            return
+        raise StaticsBudgetError(
+            f"statics stopped at {what}: {self.iterations} Newton iterations in {elapsed:.3g} s had reached "
+            f"{reached:.4g} of the load. The load may be near a buckling/snap-through limit."
+        )
 
 
 @dataclass
@@ -22,10 +55,11 @@ class StaticsResult:
     load_steps: int  # accepted load increments
 
 
-def _newton(model, q, tensions, load_factor, tol, max_iterations, max_step):
+def _newton(model, q, tensions, load_factor, tol, max_iterations, max_step, budget, reached):
     """Newton iterations at one load factor; returns (q, residual norm, iterations, converged)."""
     scale = 1.0
     for iteration in range(1, max_iterations + 1):
+        budget.spend(reached)
         residual, jac = model.equilibrium_residual(q, tensions, load_factor)
         if not np.all(np.isfinite(residual)) or not np.all(np.isfinite(jac)):
             return q, np.inf, iteration, False
@@ -57,12 +91,18 @@ def solve_statics(
     initial_load_step: float = 1.0,
     min_load_step: float = 1.0 / 1024,
     max_step: float | None = None,
+    time_budget: float | None = None,
+    max_total_iterations: int | None = None,
 ) -> StaticsResult:
     """Equilibrium of ``model`` (a RodModel) by load-stepped Newton (module docstring).
 
     ``tol`` bounds the residual relative to max(1, |K q|∞); ``max_step`` bounds each Newton update of q
-    (default: one radian of bending over the rod, expressed per unit length).
+    (default: one radian of bending over the rod, expressed per unit length). ``time_budget`` (s of wall
+    time) and ``max_total_iterations`` (Newton iterations over all load steps) bound the whole solve: past
+    either, it raises ``StaticsBudgetError`` (checked before every Newton iteration, so the overrun is at
+    most one iteration, well under a millisecond for the wrist).
     """
+    budget = _Budget(time_budget, max_total_iterations)
     q = np.zeros(model.n_dof) if q0 is None else model.check_q(q0, "q0").copy()
     max_step = max_step if max_step is not None else 1.0 / model.length
     reached, step, total_iterations, accepted = 0.0, float(initial_load_step), 0, 0
@@ -70,7 +110,7 @@ def solve_statics(
     while reached < 1.0:
         target = min(1.0, reached + step)
         candidate, norm, iterations, converged = _newton(
-            model, q, tensions, target, tol, max_iterations, max_step
+            model, q, tensions, target, tol, max_iterations, max_step, budget, reached
         )
         total_iterations += iterations
         last_norm = norm
