@@ -71,7 +71,9 @@ def test_geometry_gives_discs_backbone_and_tendon_paths(service):
 def test_dynamics_request_outside_the_physical_domain_is_refused_before_computing(
     service, monkeypatch, q, qd, tensions, reason
 ):
-    monkeypatch.setattr(service.model, "dynamics", lambda *a: pytest.fail("computed an out-of-domain request"))
+    monkeypatch.setattr(
+        service.model, "dynamics", lambda *a: pytest.fail("computed an out-of-domain request")
+    )
     answer = service.compute_dynamics(q, qd, tensions)
     assert not answer.success
     assert reason in answer.message
