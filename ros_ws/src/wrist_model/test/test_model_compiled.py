@@ -60,6 +60,30 @@ def test_compiled_and_python_newton_take_the_same_steps(wrist):
     np.testing.assert_allclose(fast, reference, atol=1e-9)
 
 
+def test_compiled_and_python_newton_agree_on_elastic_tendons(wrist):
+    """The plant's tendons as springs going slack and taut (integrators.ElasticTendons)."""
+    from wrist_model.integrators import ElasticTendons, ImplicitIntegrator
+
+    zeros = np.zeros(wrist.n_dof)
+    q0 = zeros.copy()
+    q0[wrist.basis.mode_slice("ky").start] = 2.0
+    rest = wrist.tendon_lengths(zeros) - 2.0 / 3000.0  # 2 N at the straight pose
+    springs = ElasticTendons(np.array([3000.0, 3000.0, 0.0, 3000.0, 3000.0]), rest, np.full(5, 40.0))
+    passive = np.full(5, 2.0)
+
+    def run():
+        integrator = ImplicitIntegrator(wrist, dt=0.005, tol=1e-10, max_iterations=30)
+        q, qd, slack = q0, zeros, False
+        for _ in range(60):
+            q, qd = integrator.step(q, qd, passive, elastic=springs)
+            slack = slack or integrator.last_tensions.min() == 0.0
+        assert slack
+        return np.concatenate([q, qd, integrator.last_tensions])
+
+    fast, reference = _both(wrist, run)
+    np.testing.assert_allclose(fast, reference, atol=1e-8 * np.abs(reference).max())
+
+
 def test_compiled_tendon_lengths_equal_the_numpy_reference(wrist):
     q = np.random.default_rng(8).normal(size=wrist.n_dof)
     fast, reference = _both(wrist, lambda: wrist.tendon_lengths(q))

@@ -719,8 +719,13 @@ if AVAILABLE:
         qd,
         v_t,
         tensions,
+        stiffness,
+        rest_length,
+        max_tension,
         jacobian_inverse,
         th,
+        step,
+        damping_extra,
         tol,
         max_iterations,
         h,
@@ -744,12 +749,35 @@ if AVAILABLE:
         J,
     ):
         """Newton iterations of the θ-method (``integrators``) for v_θ, in place; returns the iterations used
-        (max_iterations + 1 when they did not converge)."""
+        (max_iterations + 1 when they did not converge). Tendon t with stiffness[t] > 0 is an elastic one
+        (``integrators.ElasticTendons``): its tension over the step, the discrete gradient of its spring
+        energy between q_n and q_{n+1} = q_n + step v_θ (``_spring_tension``), is written into ``tensions``
+        (the others' stay as given); the damping force is taken at v_θ + damping_extra (v_θ − v_n)."""
         n = q.shape[0]
         out = np.zeros(n)
         q_t = np.zeros(n)
         a = np.zeros(n)
+        n_tendons = tensions.shape[0]
+        start_lengths = np.zeros(n_tendons)
+        lengths = np.zeros(n_tendons)
+        elastic = False
+        for t in range(n_tendons):
+            elastic = elastic or stiffness[t] > 0.0
+        if elastic:
+            tendon_lengths(q, Phi_g, xi_g, w_g, A_t, d_prime, start_lengths)
         for iteration in range(max_iterations):
+            for i in range(n):
+                q_t[i] = q[i] + step * v_t[i]  # q_{n+1} first, for the tendon lengths at the step's end
+            if elastic:
+                tendon_lengths(q_t, Phi_g, xi_g, w_g, A_t, d_prime, lengths)
+                for t in range(n_tendons):
+                    if stiffness[t] > 0.0:
+                        tensions[t] = _spring_tension(
+                            stiffness[t],
+                            max_tension[t],
+                            start_lengths[t] - rest_length[t],
+                            lengths[t] - rest_length[t],
+                        )
             for i in range(n):
                 q_t[i] = q[i] + th * v_t[i]
                 a[i] = (v_t[i] - qd[i]) / th
@@ -779,6 +807,12 @@ if AVAILABLE:
                 J,
                 out,
             )
+            if damping_extra != 0.0:  # D (v_θ + damping_extra (v_θ − v_n)) in place of D v_θ
+                for i in range(n):
+                    acc = 0.0
+                    for c in range(n):
+                        acc += D[i, c] * (v_t[c] - qd[c])
+                    out[i] += damping_extra * acc
             biggest, scale = 0.0, 0.0
             for i in range(n):
                 delta = 0.0
@@ -796,6 +830,26 @@ if AVAILABLE:
 
 
 if AVAILABLE:
+
+    @_jit
+    def _spring_energy(k, limit, e):
+        """Energy of a tendon spring of stiffness k at stretch e: 0 when slack, ½ k e² up to the tension
+        ``limit``, then growing at ``limit`` per metre (``integrators.ElasticTendons.energy``)."""
+        if e <= 0.0:
+            return 0.0
+        e_s = limit / k
+        if e <= e_s:
+            return 0.5 * k * e * e
+        return 0.5 * limit * e_s + limit * (e - e_s)
+
+    @_jit
+    def _spring_tension(k, limit, e0, e1):
+        """The discrete gradient (V(e1) − V(e0)) / (e1 − e0) of ``_spring_energy``; its derivative
+        min(max(k ē, 0), limit) at the mean stretch when e1 ≈ e0 (``integrators.ElasticTendons``)."""
+        if abs(e1 - e0) > 1e-12 * (1.0 + abs(e0)):
+            gradient = (_spring_energy(k, limit, e1) - _spring_energy(k, limit, e0)) / (e1 - e0)
+            return min(max(gradient, 0.0), limit)  # (it lies there; round-off aside)
+        return min(max(k * 0.5 * (e0 + e1), 0.0), limit)
 
     @_jit
     def tendon_lengths(q, Phi_g, xi_g, w_g, A_t, d_prime, out):

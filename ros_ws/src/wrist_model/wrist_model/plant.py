@@ -14,8 +14,11 @@
 * The undriven tendon(s) (tendon 3 by default) carry a constant ``passive_tension``.
 
 The plant is stepped with either tendon tensions (an ideal tension source: for controller evaluation) or
-motor shaft targets (what the emulated firmware produces), integrated by the implicit θ-method
-(``integrators``).
+motor shaft targets (what the emulated firmware produces), integrated by the implicit midpoint rule
+(``integrators``, θ = 1/2) with the elastic tendons' tensions taken implicitly (at the step's midpoint, inside
+the Newton iterations): energy-conserving without damping, so the plant's damping is only what the wrist
+description puts in it (``model.damping_time``, taken at 0.55 of the step so that its stiff modes do not ring).
+Within a step the motors stand at their angle at its end.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .integrators import ImplicitIntegrator
+from .integrators import ElasticTendons, ImplicitIntegrator
 from .wrist import MOTOR_NAMES, WristModel
 
 
@@ -117,7 +120,9 @@ class WristPlant:
         self.model = model
         self.parameters = parameters or PlantParameters.from_wrist(model)
         self.parameters.validate()
-        self.integrator = ImplicitIntegrator(model, dt)
+        # the implicit midpoint rule (θ = 1/2): no numerical damping; the rig's only damping is the wrist's
+        # own (model.damping_time in the wrist description), taken at θ_d = 0.55 (integrators)
+        self.integrator = ImplicitIntegrator(model, dt, theta=0.5, theta_damping=0.55)
         self.t = 0.0
         p = self.parameters
         self.pretensions = model.motor_tensions(np.full(len(MOTOR_NAMES), p.pretension), p.passive_tension)
@@ -128,6 +133,7 @@ class WristPlant:
         self.motor_targets = np.zeros(len(MOTOR_NAMES))
         self.reference_lengths = model.tendon_lengths(self.q_pretensioned)
         self.tensions = self.tendon_tensions()
+        self._driven_by_tensions = False  # how the last step was driven (``energy``)
 
     @classmethod
     def from_yaml(cls, path=None, mismatch: Mapping[str, float] | None = None, dt: float = 0.005, **changes):
@@ -168,6 +174,7 @@ class WristPlant:
             raise ValueError(f"plant step dt must be > 0 s, got {dt}")
         if (tensions is None) == (motor_targets is None):
             raise ValueError("plant step needs exactly one of tensions or motor_targets")
+        self._driven_by_tensions = tensions is not None
         if motor_targets is not None:
             targets = np.asarray(motor_targets, dtype=float).reshape(-1)
             if targets.shape != (len(MOTOR_NAMES),) or not np.all(np.isfinite(targets)):
@@ -180,15 +187,33 @@ class WristPlant:
             applied = np.minimum(applied, self.parameters.max_tension)
         n_sub = max(1, int(np.ceil(dt / self.integrator.dt - 1e-9)))
         h = dt / n_sub
+        elastic = None
         for _ in range(n_sub):
             if motor_targets is not None:
                 self._advance_motors(h)
-                applied = (
-                    self.tendon_tensions() if self.parameters.elastic_tendons else self._rigid_tensions()
-                )
-            self.q, self.qd = self.integrator.step(self.q, self.qd, applied, h)
+                if self.parameters.elastic_tendons:
+                    elastic = self._elastic_tendons()
+                    applied = np.full(self.model.n_tendons, self.parameters.passive_tension)
+                else:
+                    applied = self._rigid_tensions()
+            self.q, self.qd = self.integrator.step(self.q, self.qd, applied, h, elastic=elastic)
             self.t += h
-            self.tensions = applied
+            # the tensions that acted over the sub-step (the elastic ones: their discrete gradient)
+            self.tensions = self.integrator.last_tensions if elastic is not None else applied
+
+    def _elastic_tendons(self) -> ElasticTendons:
+        """The driven tendons as springs at the motors' present angles (module docstring), for the integrator:
+        T = k_t (l(q) − l0) with l0 = l(q_pre) − T_pre/k_t − r θ, clipped to [0, stall tension]."""
+        p, n = self.parameters, self.model.n_tendons
+        driven = list(self.model.motor_tendons)
+        stiffness, rest_length, limit = np.zeros(n), np.zeros(n), np.full(n, p.max_tension)
+        stiffness[driven] = p.tendon_stiffness
+        rest_length[driven] = (
+            self.reference_lengths[driven]
+            - p.pretension / p.tendon_stiffness
+            - p.spool_radius * np.asarray(self.motor_angles)
+        )
+        return ElasticTendons(stiffness, rest_length, limit)
 
     def _rigid_tensions(self) -> np.ndarray:
         """Without tendon elasticity the motors act as tension sources proportional to their angle."""
@@ -213,3 +238,16 @@ class WristPlant:
 
     def tip_pose(self) -> np.ndarray:
         return self.model.pose(self.q, 1.0)
+
+    def energy(self) -> float:
+        """Mechanical energy (J): the rod's (kinetic, elastic, gravity; ``RodModel.energy``), the elastic
+        tendons' spring energy at the present motor angles, and τ·l(q) of the tendons at a fixed tension.
+        Constant while the motors stand still and nothing damps (the plant's integrator adds no damping)."""
+        lengths = self.model.tendon_lengths(self.q)
+        fixed = np.asarray(self.tensions, dtype=float)
+        spring = 0.0
+        if self.parameters.elastic_tendons and not self._driven_by_tensions:
+            tendons = self._elastic_tendons()
+            spring = tendons.energy(lengths)
+            fixed = np.where(tendons.stiffness > 0.0, 0.0, self.parameters.passive_tension)
+        return self.model.energy(self.q, self.qd) + spring + float(fixed @ lengths)
