@@ -66,3 +66,53 @@ def test_closed_loop_moves_the_wrist_to_the_reference(launcher, ros_node, tmp_pa
         return np.allclose(latest.position, target, atol=np.deg2rad(1.0))
 
     wait_until(near_target, 180.0, "the true wrist angles within 1° of the reference's end", interval=0.1)
+
+
+@pytest.mark.timeout(300)
+def test_a_node_that_stops_answering_is_named_in_an_error_and_on_diagnostics(launcher, ros_node, tmp_path):
+    """The lockstep never waits silently: a frozen tracker is named in an ERROR within the timeout."""
+    import os
+    import re
+    import signal
+
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    link = tmp_path / "ttyWRIST"
+    runner = INSTALL / "wrist_bringup/lib/wrist_bringup/graph_runner"
+    graph = launcher.command(
+        [str(runner), "sim", "--set", f"wrist_sim.link_path={link}", "--set", f"wrist_driver.port={link}",
+         "--set", "wrist_sim.lockstep_timeout=2.0", "--set", "wrist_sim.real_time_factor=0.0"],
+        "graph",
+    )  # fmt: skip
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+
+    def sim_status():
+        assert graph.alive, f"the graph stopped:\n{graph.log()[-3000:]}"
+        statuses = [s for m in diagnostics.snapshot() for s in m.status if s.name == "wrist_sim: rig"]
+        return statuses[-1] if statuses else None
+
+    def running_for(seconds: float):
+        status = sim_status()
+        values = {kv.key: kv.value for kv in status.values} if status else {}
+        return values.get("phase") == "running" and float(values.get("sim_time_s", 0)) > seconds
+
+    wait_until(lambda: running_for(1.0), 180.0, "the rig running in lockstep past 1 s of sim time")
+    tracker_pid = int(re.search(r"started aruco_tracker \(pid (\d+)\)", graph.log()).group(1))
+    os.kill(tracker_pid, signal.SIGSTOP)  # alive but silent: it handles no frame
+    try:
+
+        def named_in_an_error():
+            status = sim_status()
+            return (
+                status is not None
+                and status.level == DiagnosticStatus.ERROR
+                and "aruco_tracker" in status.message
+                and "did not answer" in status.message
+            )
+
+        wait_until(named_in_an_error, 30.0, "an ERROR on /diagnostics naming aruco_tracker", interval=0.1)
+    finally:
+        os.kill(tracker_pid, signal.SIGCONT)
+    values = {kv.key: kv.value for kv in sim_status().values}
+    assert int(values["tracker_timeouts"]) >= 1
+    assert "aruco_tracker (tracker) did not answer within 2 s" in graph.log()

@@ -34,6 +34,9 @@ wrist_sim:
     # /diagnostics) and goes on without it; wall time between errors naming what is missing at start.
     lockstep_timeout: 10.0
     startup_timeout: 60.0
+    # Wall time the clock stays at 0 once the rig has seen every node of the loop, while they finish
+    # discovering each other (a command sent before the driver matched the controller would be lost).
+    discovery_settle: 0.5
     # Wall time before a frame or a /clock message that may have been lost (sensor-data QoS) is sent again.
     resend_period: 0.5
     # Where the tracker's joint states arrive (the sim graph remaps the tracker's /wrist/joint_states here):

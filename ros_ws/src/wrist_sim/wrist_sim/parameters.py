@@ -74,6 +74,14 @@ SPECS = (
         unit="s",
     ),
     ParameterSpec(
+        "discovery_settle",
+        "wall time the clock stays at 0 after every node in the loop is seen (they discover each other)",
+        minimum=0.0,
+        maximum=60.0,
+        unit="s",
+        read_only=True,
+    ),
+    ParameterSpec(
         "resend_period",
         "wall time before a frame or /clock possibly lost is sent again",
         minimum=0.01,

@@ -224,20 +224,38 @@ class SimNode(Node):
             ),
             (
                 "controller",
-                "publish /wrist/controller_state and subscribe to /clock",
+                "publish /wrist/controller_state and /wrist/tendon_command, subscribe to /clock",
                 lambda: (
                     self.count_publishers("/wrist/controller_state") > 0
+                    and self.count_publishers("/wrist/tendon_command") > 0
                     and self.clock_publisher.get_subscription_count() > 0
                 ),
                 "/wrist/controller_state",
             ),
+            ("driver", "subscribe to /wrist/tendon_command", self._driver_subscribed, None),
         )
         for role, what, done, topic in checks:
             while not self._stop.is_set():
                 who = (lambda t=topic, r=role: self._publishers_of(t, r)) if topic else None
                 if self.monitor.wait(role, what, done, resend=self.publish_clock, timeout=timeout, who=who):
                     break
+        # The rig sees every endpoint; give the others a moment to finish discovering each other too (a
+        # command sent before the driver matched the controller would be lost).
+        settle = time.monotonic() + self.parameters["discovery_settle"]
+        while not self._stop.is_set() and time.monotonic() < settle:
+            self.publish_clock()
+            self._stop.wait(0.05)
         self.publish_clock()
+
+    def _driver_subscribed(self) -> bool:
+        """The node that publishes /wrist/motor_state (the driver) subscribes to /wrist/tendon_command."""
+        drivers = {
+            (i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic("/wrist/motor_state")
+        }
+        return any(
+            (i.node_namespace, i.node_name) in drivers
+            for i in self.get_subscriptions_info_by_topic("/wrist/tendon_command")
+        )
 
     def publish_clock(self) -> None:
         self.clock_publisher.publish(ClockMsg(clock=_stamp(self.rig.time_ns)))
@@ -302,13 +320,15 @@ class SimNode(Node):
                     )
                 if acknowledged and commanded:
                     commands_expected += 1
-                    monitor.wait(
+                    reached = monitor.wait(
                         "driver",
                         f"the command stamped {t_ns * 1e-9:.3f} s to reach the emulated Arduino "
                         "(refused? see the driver's /diagnostics)",
                         lambda n=commands_expected: rig.emulator.targets_received >= n,
                         who=lambda: self._publishers_of("/wrist/motor_state", "wrist_driver"),
                     )
+                    if not reached:  # refused or lost: named in the error; wait for the next one only
+                        commands_expected = rig.emulator.targets_received
                 commands_expected = max(commands_expected, rig.emulator.targets_received)
             if lockstep and rig.emulator.enabled:
                 next_ms = (t_ns + self.timing.step_ns) * 1e-6
