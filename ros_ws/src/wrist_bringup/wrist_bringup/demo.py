@@ -10,6 +10,9 @@ records what the controller commanded, what the tracker measured and what the pl
     results/demo/<UTC time>/summary.json   every run's figures ({"commit", "seed", "runs": [...]})
     results/demo/<UTC time>/report.md      the figures next to the paper's Table II
     results/demo/<UTC time>/tracking.png   desired vs true angles of each graph run
+    results/demo/<UTC time>/*.png          per motion angles and errors of both controllers, step responses,
+                                           tensions, the workspace (wrist_bringup.demo_figures)
+    results/demo/<UTC time>/run.npz        every recorded series, stamped in sim-time nanoseconds
     results/demo/latest                    a link to the newest of these folders
 
 The rig runs in lockstep with the loop (wrist_sim.lockstep), so the figures are the same on a quiet or a
@@ -35,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wrist_bringup.demo_figures import write_figures
 from wrist_bringup.demo_metrics import (
     NS,
     Recording,
@@ -474,12 +478,13 @@ def run(args) -> int:
     (directory / "summary.json").write_text(json.dumps(summary, indent=2))
     write_report(directory, summary, infos, recordings)
     save_recordings(directory / "run.npz", recordings)
+    figures = write_figures(directory, infos, recordings)
     latest = Path(args.results) / "latest"
     if latest.is_symlink() or latest.exists():
         latest.unlink()
     latest.symlink_to(directory.name)
     print((directory / "report.md").read_text())
-    print(f"demo: results in {directory} ({time.monotonic() - started:.0f} s)")
+    print(f"demo: results in {directory} ({time.monotonic() - started:.0f} s); figures: {', '.join(figures)}")
     problems = [f"{i['controller']}/{i['plant']}: {p}" for i in infos for p in i["problems"]]
     if problems:
         print("demo: FAILED, the run degraded:\n  " + "\n  ".join(problems), file=sys.stderr)
