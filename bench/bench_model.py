@@ -26,6 +26,7 @@ sys.path.insert(0, str(REPO / "ros_ws" / "src" / "wrist_model"))
 
 from wrist_model import RodModel, WristModel, compiled  # noqa: E402
 from wrist_model.integrators import ImplicitIntegrator  # noqa: E402
+from wrist_model.plant import WristPlant  # noqa: E402
 
 # Mattiasson (1981), Table I: PL²/EI = 1 -> tip deflection w/L = 0.30172 (normal to the axis), u/L = 0.05643
 ELASTICA_LOAD, ELASTICA_W, ELASTICA_U = 1.0, 0.30172, 0.05643
@@ -70,12 +71,14 @@ def tension_profile(wrist: WristModel):
 
 
 def bench_forward_dynamics(wrist: WristModel, duration: float, dt: float) -> dict:
-    """Real-time factor of the implicit θ-method at step dt, and its angle error against dt/10."""
+    """Real-time factor of the implicit θ-method at its default setting (θ = 1/2, the damping at
+    θ_d = 0.55) at step dt, and its angle error against dt/10."""
     profile = tension_profile(wrist)
     zeros = np.zeros(wrist.n_dof)
     ImplicitIntegrator(wrist, dt).run(zeros, zeros, 0.2, profile)  # warm-up (JIT, caches)
+    integrator = ImplicitIntegrator(wrist, dt)
     start = time.perf_counter()
-    _, qs, _ = ImplicitIntegrator(wrist, dt).run(zeros, zeros, duration, profile)
+    _, qs, _ = integrator.run(zeros, zeros, duration, profile)
     wall = time.perf_counter() - start
     _, reference, _ = ImplicitIntegrator(wrist, dt / 10, tol=1e-10).run(
         zeros, zeros, min(duration, 2.0), profile
@@ -84,10 +87,41 @@ def bench_forward_dynamics(wrist: WristModel, duration: float, dt: float) -> dic
     error = np.abs(np.array(wrist.angles(qs[steps])) - np.array(wrist.angles(reference[-1]))).max()
     return {
         "dt_s": dt,
+        "theta": integrator.theta,
+        "theta_damping": integrator.theta_damping,
         "simulated_s": duration,
         "wall_s": wall,
         "real_time_factor": duration / wall,
         "angle_error_vs_dt_over_10_deg": float(np.degrees(error)),
+    }
+
+
+def bench_plant(duration: float, dt: float, drive: str) -> dict:
+    """Real-time factor of the rig's plant (WristPlant: tendon elasticity, motor slew and microsteps on top
+    of the integrator) stepped at dt, driven by shaft targets (what wrist_sim does: the elastic tendons) or
+    by the tension profile of the forward-dynamics rows (an ideal tension source)."""
+    plant = WristPlant.from_yaml(dt=dt)
+    profile = tension_profile(plant.model)
+
+    def advance(seconds: float) -> None:
+        for _ in range(round(seconds / dt)):
+            t = plant.t
+            if drive == "motors":  # flexion pair and radial pair wound in and out, 0.5 Hz and 0.25 Hz
+                flex, radial = 1.5 * np.sin(np.pi * t), 1.0 * np.sin(np.pi * t / 2)
+                plant.step(dt, motor_targets=[radial - flex, radial + flex, -radial - flex, flex - radial])
+            else:
+                plant.step(dt, tensions=profile(t + dt / 2))
+
+    advance(0.2)  # warm-up
+    start = time.perf_counter()
+    advance(duration)
+    wall = time.perf_counter() - start
+    return {
+        "dt_s": dt,
+        "drive": drive,
+        "simulated_s": duration,
+        "wall_s": wall,
+        "real_time_factor": duration / wall,
     }
 
 
@@ -211,6 +245,9 @@ def main() -> int:
     results["forward_dynamics"] = [
         bench_forward_dynamics(wrist, 2.0 if args.quick else 10.0, dt) for dt in (0.01, 0.005)
     ]
+    results["plant"] = [
+        bench_plant(2.0 if args.quick else 10.0, 0.005, drive) for drive in ("motors", "tensions")
+    ]
     elastica = bench_pyelastica(20 if args.quick else 50)
     comparison = {"pyelastica": elastica, "reference": {"PL2_over_EI": ELASTICA_LOAD, "w_over_L": ELASTICA_W}}
     if elastica.get("available"):
@@ -239,6 +276,9 @@ def main() -> int:
         label = f"forward dynamics real-time factor, dt = {fd['dt_s']} s"
         error = fd["angle_error_vs_dt_over_10_deg"]
         print(f"{label:58s} {fd['real_time_factor']:14.1f}  >= 50 (angle error vs dt/10: {error:.3f} deg)")
+    for plant in results["plant"]:
+        label = f"plant real-time factor, dt = {plant['dt_s']} s, driven by {plant['drive']}"
+        print(f"{label:58s} {plant['real_time_factor']:14.1f}")
     if elastica.get("available"):
         gvs = comparison["gvs"]
         label = f"PyElastica ({elastica['n_elements']} elements) wall time to rest"

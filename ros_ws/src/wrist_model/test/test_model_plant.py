@@ -92,7 +92,7 @@ def _energy_drift(plant, rest: float, seconds: float, **drive) -> tuple[float, f
 def test_undamped_plant_keeps_its_energy_under_fixed_tensions():
     """The plant's integrator adds no damping of its own: an undamped wrist swinging on fixed tensions (the
     ideal tension source) keeps its energy to 0.1 % per simulated second at the default 5 ms step. The
-    θ = 0.6 it had before lost 12 % per second."""
+    θ = 0.6 it had before lost 23 % of it in the first second."""
     plant, _ = _released_undamped_plant(3.0)  # ~17° of flexion beyond its rest
     assert plant.integrator.dt == 0.005
     tensions = plant.pretensions
