@@ -101,6 +101,7 @@ class DemoProbe:
         node.create_subscription(JointState, "/sim/ground_truth", self._on_truth, deep)
         node.create_subscription(JointState, "/wrist/joint_states", self._on_measured, deep)
         node.create_subscription(TendonCommand, "/wrist/tendon_command", self._on_command, deep)
+        node.create_subscription(JointState, "/sim/tendons", self._on_tendons, deep)
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
         self.reference = node.create_publisher(JointTrajectory, "/wrist/reference", 10)
         self.pause_client = node.create_client(SetBool, "/wrist_sim/pause")
@@ -142,6 +143,11 @@ class DemoProbe:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         with self.lock:
             self.recording.commands[stamp] = (tuple(message.tensions), tuple(message.lengths))
+
+    def _on_tendons(self, message) -> None:
+        stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
+        with self.lock:
+            self.recording.tendons[stamp] = (tuple(message.effort), tuple(message.position))
 
     def _on_diagnostics(self, message) -> None:
         with self.lock:
@@ -332,9 +338,12 @@ def save_recordings(path: Path, recordings: dict) -> None:
             arrays[f"{prefix}-{series}"] = np.array(
                 [np.concatenate(getattr(recording, series)[k]) for k in stamps]
             )
-        stamps = sorted(recording.commands)
-        arrays[f"{prefix}-command_t_ns"] = np.array(stamps, dtype=np.int64)
-        arrays[f"{prefix}-command"] = np.array([np.concatenate(recording.commands[k]) for k in stamps])
+        for series in ("commands", "tendons"):
+            stamps = sorted(getattr(recording, series))
+            arrays[f"{prefix}-{series}_t_ns"] = np.array(stamps, dtype=np.int64)
+            arrays[f"{prefix}-{series}"] = np.array(
+                [np.concatenate(getattr(recording, series)[k]) for k in stamps]
+            )
     np.savez_compressed(path, **arrays)
 
 

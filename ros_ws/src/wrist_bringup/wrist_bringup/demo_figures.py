@@ -22,7 +22,7 @@ def _window(recording: Recording, start: float, end: float):
     t = np.array(ticks, dtype=float) / NS
     desired = np.array([recording.state[k][1] for k in ticks]).reshape(-1, 2)
     true = np.array([recording.truth[k][0] for k in ticks]).reshape(-1, 2)
-    tensions = [recording.state[k][4] for k in ticks]
+    tensions = [recording.tendons[k][0] if k in recording.tendons else () for k in ticks]
     return t, desired, true, tensions
 
 
@@ -119,8 +119,10 @@ def write_figures(directory: Path, infos: list[dict], recordings: dict) -> list[
                     axes[0][column].plot(times, np.array([r[1] for r in rows]))
                 axes[0][column].set_title(motion, fontsize=9)
                 axes[0][column].set_xlabel("time (s)")
-            axes[0][0].set_ylabel("commanded tension (N), tendons 1, 2, 4, 5")
-            figure.suptitle(f"tensions, {STYLE[controller][1]}, smooth trajectories, {plant} plant")
+            axes[0][0].set_ylabel("tendon tension (N), tendons 1-5")
+            figure.suptitle(
+                f"the plant's tendon tensions, {STYLE[controller][1]}, smooth trajectories, {plant}"
+            )
             figure.tight_layout()
             name = f"tensions_{controller}_{plant}.png"
             figure.savefig(directory / name, dpi=90)

@@ -28,6 +28,7 @@ class Recording:
     truth: dict[int, tuple] = field(default_factory=dict)  # t_ns -> (angles(2), rates(2))
     measured: dict[int, tuple] = field(default_factory=dict)  # image stamp ns -> (angles(2), rates(2))
     commands: dict[int, tuple] = field(default_factory=dict)  # t_ns -> (tensions, lengths)
+    tendons: dict[int, tuple] = field(default_factory=dict)  # t_ns -> (true tensions, reeled-in lengths)
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -66,14 +67,16 @@ def segment_metrics(recording: Recording, segment: Segment, command_latency: flo
         t[after_move], true[after_move] - target, SETTLING_FRACTION * amplitude, segment.move_end
     )
     final = t >= t[-1] - FINAL_WINDOW
-    commands = sorted(k for k in recording.commands if start_ns <= k <= end_ns)
-    tensions = np.array([recording.commands[k][0] for k in commands]) if commands else np.zeros((0, 4))
-    lengths = np.array([recording.commands[k][1] for k in commands]) if commands else np.zeros((0, 4))
+    # Tensions and work are the plant's (its elastic tendons), not the commanded ones: the kinematic PID
+    # commands lengths at a constant nominal tension.
+    stamps = [k for k in ticks if k in recording.tendons]
+    tensions = np.array([recording.tendons[k][0] for k in stamps]) if stamps else np.zeros((0, 5))
+    reeled = np.array([recording.tendons[k][1] for k in stamps]) if stamps else np.zeros((0, 5))
     energy = None
-    if len(commands) > 2:
-        command_t = np.array(commands, dtype=float) / NS
-        power = np.sum(np.abs(tensions * np.gradient(lengths, command_t, axis=0)), axis=1)
-        energy = float(np.trapezoid(power, command_t))
+    if len(stamps) > 2:
+        tendon_t = np.array(stamps, dtype=float) / NS
+        power = np.sum(np.abs(tensions * np.gradient(reeled, tendon_t, axis=0)), axis=1)
+        energy = float(np.trapezoid(power, tendon_t))
     frames = sorted(k for k in recording.measured if start_ns <= k <= end_ns and k in recording.truth)
     tracker_rmse = None
     if frames:

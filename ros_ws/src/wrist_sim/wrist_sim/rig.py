@@ -121,6 +121,14 @@ class SimulatedRig:
         """(wrist_flexion, wrist_deviation) in rad and their rates in rad/s, from the plant."""
         return np.array(self.plant.angles()), np.array(self.plant.angle_rates())
 
+    def tendon_state(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """The tendons as the plant has them now: names, true tensions (N) from their elasticity, and the
+        length each motor has reeled in (m, spool radius x shaft angle; 0 for an undriven tendon)."""
+        model, plant = self.plant.model, self.plant
+        reeled = np.zeros(model.n_tendons)
+        reeled[list(model.motor_tendons)] = plant.parameters.spool_radius * np.asarray(plant.motor_angles)
+        return [t.name for t in model.tendons], plant.tendon_tensions(), reeled
+
     def camera_pose(self) -> tuple[np.ndarray, list[np.ndarray]]:
         """What the camera sees now: the GVS plant's true tip pose and disc poses (4x4, m), copied, so that
         the image can be rendered later (or on another thread) as it was exposed now."""

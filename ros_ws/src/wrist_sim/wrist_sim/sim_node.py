@@ -105,6 +105,7 @@ class SimNode(Node):
         )
         self.truth_publisher = self.create_publisher(JointState, "/sim/ground_truth", 100)
         self.joint_state_publisher = self.create_publisher(JointState, "/wrist/joint_states", 10)
+        self.tendons_publisher = self.create_publisher(JointState, "/sim/tendons", 100)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
 
         # Acknowledgements of the loop, received on the executor's threads, read by the rig's thread.
@@ -393,6 +394,10 @@ class SimNode(Node):
         truth.header.stamp = _stamp(t_ns)
         truth.header.frame_id = "wrist_base"
         self.truth_publisher.publish(truth)
+        names, tensions, reeled = self.rig.tendon_state()
+        tendons = JointState(name=names, position=reeled.tolist(), effort=tensions.tolist())
+        tendons.header = truth.header
+        self.tendons_publisher.publish(tendons)
 
     def publish_diagnostics(self) -> None:
         emulator = self.rig.emulator
