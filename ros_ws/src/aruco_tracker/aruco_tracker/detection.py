@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from aruco_tracker.edge_refinement import refine_corners
+from aruco_tracker.edge_refinement import refine_corners_checked
+from aruco_tracker.marker_check import MarkerChecker
 
 CORNER_REFINEMENT = {
     "none": cv2.aruco.CORNER_REFINE_NONE,
@@ -100,6 +101,7 @@ class MarkerDetector:
         if hasattr(parameters, "useAruco3Detection"):  # OpenCV >= 4.6
             parameters.useAruco3Detection = s.use_aruco3_detection
         self.parameters = parameters
+        self.checker = MarkerChecker(self.dictionary, self.dictionary.markerSize + 2)
         # OpenCV >= 4.7 (and 5.x) has the ArucoDetector class; before that only the free function existed
         if hasattr(cv2.aruco, "ArucoDetector"):
             self._detector = cv2.aruco.ArucoDetector(self.dictionary, parameters)
@@ -114,6 +116,15 @@ class MarkerDetector:
 
         ``roi`` = (x0, y0, x1, y1) limits the search to that window (corners are still in full-image pixels).
         """
+        ids, corners, _ = self.detect_checked(gray, roi)
+        return ids, corners
+
+    def detect_checked(
+        self, gray: np.ndarray, roi: tuple[int, int, int, int] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``detect`` and, per marker, whether it looks partly hidden (N,) bool: with the "edges" refinement,
+        ``edge_refinement.refine_corners_checked``'s verdict or inner cell edges off their corners' prediction
+        (``marker_check``); with the others, never (their corners are too rough to judge by)."""
         if gray.ndim != 2 or gray.dtype != np.uint8:
             raise ValueError(
                 f"detector input must be a 2-D uint8 image, got shape {gray.shape} dtype {gray.dtype}"
@@ -129,12 +140,15 @@ class MarkerDetector:
             corners, ids, _ = cv2.aruco.detectMarkers(search, self.dictionary, parameters=self.parameters)
         # OpenCV 5 returns an empty array (or None) when nothing is found, 4.x returns None
         if ids is None or len(ids) == 0:
-            return np.zeros(0, dtype=int), np.zeros((0, 4, 2))
+            return np.zeros(0, dtype=int), np.zeros((0, 4, 2)), np.zeros(0, dtype=bool)
         corners = np.asarray(corners, dtype=np.float64).reshape(-1, 4, 2) + np.array([x0, y0])
+        ids = np.asarray(ids, dtype=int).reshape(-1)
+        damaged = np.zeros(len(corners), dtype=bool)
         if self.settings.corner_refinement == "apriltag":
             # the AprilTag refiner puts pixel centres at +0.5 (AprilRobotics/apriltag#121); OpenCV's at
             # integers
             corners = corners - 0.5
         elif self.settings.corner_refinement == "edges":
-            corners = refine_corners(gray, corners, self.dictionary.markerSize + 2)
-        return np.asarray(ids, dtype=int).reshape(-1), corners
+            corners, damaged = refine_corners_checked(gray, corners, self.dictionary.markerSize + 2)
+            damaged |= self.checker.damaged(gray, ids, corners)
+        return ids, corners, damaged
