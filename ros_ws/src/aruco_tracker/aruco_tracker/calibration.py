@@ -45,7 +45,7 @@ def calibrate_hand(images: list[np.ndarray], layout: Layout, camera: CameraModel
     estimates = []
     for image in images:
         result = WristTracker(layout).process(image, 0.0, camera)
-        if not result.lost_bodies:
+        if not result.missing_bodies:  # both fits accepted (range and jump gates judge angles, not bodies)
             estimates.append(
                 hand_transform_from_neutral(
                     result.bodies["base"].T_cam_body, result.bodies["hand"].T_cam_body, layout

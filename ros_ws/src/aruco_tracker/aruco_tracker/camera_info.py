@@ -9,18 +9,61 @@ from aruco_tracker.layout import CameraModel
 #: distortion models whose coefficients OpenCV's projection takes as they are
 SUPPORTED_MODELS = ("plumb_bob", "rational_polynomial", "")
 
+#: the principal point (cx, cy) may lie at most this fraction of the image's width (height) from the image's
+#: centre: calibrated lenses are within a few per cent; intrinsics of another image size are not (those of a
+#: 1280x720 camera on 640x480 images put it at the right edge, 0.5 off; of 640x480 on 1280x720, 0.25 off)
+MAX_PRINCIPAL_POINT_OFFSET = 0.2
+
 
 class CameraInfoError(ValueError):
     """A CameraInfo that cannot be used; the message names the field and what was expected."""
 
 
-def camera_model_from_info(info, rectified: bool = False) -> CameraModel:
+class CameraMismatchError(ValueError):
+    """A camera model that does not fit the image it would be used on (size, principal point)."""
+
+
+def principal_point_problem(
+    K: np.ndarray, width: int, height: int, max_offset: float = MAX_PRINCIPAL_POINT_OFFSET
+) -> str | None:
+    """Why K's principal point does not fit a ``width`` x ``height`` image, or None if it does."""
+    cx, cy = float(K[0, 2]), float(K[1, 2])
+    offset_x = abs(cx - (width - 1) / 2.0) / width
+    offset_y = abs(cy - (height - 1) / 2.0) / height
+    if offset_x <= max_offset and offset_y <= max_offset:
+        return None
+    return (
+        f"principal point ({cx:.1f}, {cy:.1f}) px is {offset_x:.2f} x {offset_y:.2f} of the {width}x{height} "
+        f"image away from its centre (at most {max_offset:.2f} expected): intrinsics of another image size?"
+    )
+
+
+def check_camera_fits(
+    camera: CameraModel, width: int, height: int, max_offset: float = MAX_PRINCIPAL_POINT_OFFSET
+) -> None:
+    """Raise CameraMismatchError unless ``camera`` is a model of ``width`` x ``height`` images (its size, and
+    its principal point within ``max_offset`` of the centre)."""
+    if (camera.width, camera.height) != (width, height):
+        raise CameraMismatchError(
+            f"camera model is {camera.width}x{camera.height} but the image is {width}x{height}: "
+            "intrinsics of another image size are not used"
+        )
+    problem = principal_point_problem(camera.K, width, height, max_offset)
+    if problem is not None:
+        raise CameraMismatchError(f"camera model's {problem}")
+
+
+def camera_model_from_info(
+    info, rectified: bool = False, max_principal_point_offset: float = MAX_PRINCIPAL_POINT_OFFSET
+) -> CameraModel:
     """Intrinsics of a CameraInfo: K and D for a raw image, or P's left 3x3 and no distortion for a
-    rectified one."""
+    rectified one. Refused (CameraInfoError) unless they are finite and consistent with the message's own
+    image size (``principal_point_problem``)."""
     width, height = int(info.width), int(info.height)
     if width <= 0 or height <= 0:
         raise CameraInfoError(
-            f"camera_info size {width}x{height} is invalid; expected positive width and height"
+            f"camera_info size {width}x{height} is invalid: the calibrated image size is needed to check the "
+            "intrinsics against the images; expected positive width and height"
         )
     if rectified:
         P = np.asarray(info.p, dtype=float)
@@ -57,6 +100,9 @@ def camera_model_from_info(info, rectified: bool = False) -> CameraModel:
         raise CameraInfoError(
             f"camera_info intrinsics {K.tolist()} are invalid; expected fx, fy > 0 and last row 0 0 1"
         )
+    problem = principal_point_problem(K, width, height, max_principal_point_offset)
+    if problem is not None:
+        raise CameraInfoError(f"camera_info {'p' if rectified else 'k'}'s {problem}")
     return CameraModel(K=K, D=D, width=width, height=height, frame_id=str(info.header.frame_id))
 
 

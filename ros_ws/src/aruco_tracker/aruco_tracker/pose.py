@@ -55,17 +55,31 @@ class MarkerPose:
 
 @dataclass(frozen=True)
 class BodyPose:
-    """A body's pose T_cam_body, the RMS reprojection error over the corners used (px), and each used
-    marker's own RMS error (px)."""
+    """A body's pose T_cam_body, the RMS reprojection error over the corners used (px), each used marker's
+    own RMS error (px) and its weight in the fit (``corner_weights``: 1 face-on, less when oblique)."""
 
     name: str
     T_cam_body: np.ndarray
     reprojection_error: float
     marker_errors: dict[int, float] = field(default_factory=dict)
+    marker_weights: dict[int, float] = field(default_factory=dict)
 
     @property
     def marker_ids(self) -> tuple[int, ...]:
         return tuple(self.marker_errors)
+
+    @property
+    def fit_error(self) -> float:
+        """The fit's residual as an estimate of the corners' noise (px): the RMS over the markers weighted as
+        in the fit, scaled by √(2n / (2n − 6)) for the six pose parameters fitted to the n corners (x2 for
+        one marker, whose 8 coordinates leave only 2 to show a bad corner)."""
+        if not self.marker_errors:
+            return float("inf")
+        errors = np.array([self.marker_errors[i] for i in self.marker_ids])
+        weights = np.array([self.marker_weights.get(i, 1.0) for i in self.marker_ids])
+        weighted = float(np.sqrt(np.sum(weights * errors**2) / np.sum(weights)))
+        coordinates = 8 * len(errors)
+        return weighted * float(np.sqrt(coordinates / (coordinates - 6)))
 
 
 def _to_transform(rvec: np.ndarray, tvec: np.ndarray) -> np.ndarray:
@@ -374,8 +388,7 @@ def solve_body(
                 and errors.max() <= max(outlier_px, 3.0 * float(np.median(errors)))
                 and [marker.id for marker in refitted_view] == [marker.id for marker in visible]
             ):
-                errors_by_id = {marker.id: float(e) for marker, e in zip(visible, errors, strict=True)}
-                return BodyPose(body.name, T_cam_body, rms, errors_by_id)
+                return _body_pose(body, T_cam_body, rms, visible, errors)
     if solve_markers is None:
         markers = {m.id: solve_marker(m.id, corners[m.id], m.size, camera) for m in present}
     else:
@@ -399,5 +412,15 @@ def solve_body(
     )
     T_cam_body, rms = choose_candidate(scored, previous)
     _, used, errors = fits[id(T_cam_body)]
-    errors_by_id = {marker.id: float(e) for marker, e in zip(used, errors, strict=True)}
-    return BodyPose(body.name, T_cam_body, rms, errors_by_id)
+    return _body_pose(body, T_cam_body, rms, used, errors)
+
+
+def _body_pose(body: Body, T_cam_body: np.ndarray, rms: float, used: list[Marker], errors) -> BodyPose:
+    weights = corner_weights(_viewing_angles(used, T_cam_body)) if len(used) > 1 else np.ones(1)
+    return BodyPose(
+        body.name,
+        T_cam_body,
+        rms,
+        {marker.id: float(e) for marker, e in zip(used, errors, strict=True)},
+        {marker.id: float(w) for marker, w in zip(used, weights, strict=True)},
+    )

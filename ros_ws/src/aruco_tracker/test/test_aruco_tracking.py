@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
+from aruco_tracker.gates import GateSettings
 from aruco_tracker.geometry import exp_so3, transform
 from aruco_tracker.image_conversion import ImageFormatError, image_to_gray
 from aruco_tracker.layout import parse_layout
@@ -109,12 +110,26 @@ def test_clearly_better_candidate_wins_over_the_previous_pose():
 
 
 def test_a_jump_between_frames_is_reacquired_not_tracked_astray(renderer, layout):
-    """The previous pose seeds the fit; after a 90° jump that seed is wrong and acquisition takes over."""
-    tracker = WristTracker(layout)
+    """The previous pose seeds the fit; after a 90° jump that seed is wrong and acquisition takes over (the
+    jump gate opened wide: no wrist turns 120° in 33 ms, see the next test)."""
+    tracker = WristTracker(layout, gates=GateSettings(max_wrist_rate=100.0))
     tracker.process(renderer.render(math.radians(-45), math.radians(-45)), 0.0, renderer.camera)
     result = tracker.process(renderer.render(math.radians(45), math.radians(40)), 0.033, renderer.camera)
     assert result.angles.flexion == pytest.approx(math.radians(45), abs=math.radians(0.2))
     assert result.angles.deviation == pytest.approx(math.radians(40), abs=math.radians(0.2))
+
+
+def test_a_jump_faster_than_the_wrist_is_rejected_until_it_could_have_happened(renderer, layout):
+    tracker = WristTracker(layout)  # max_wrist_rate 5 rad/s
+    tracker.process(renderer.render(math.radians(-45), math.radians(-45)), 0.0, renderer.camera)
+    image = renderer.render(math.radians(45), math.radians(40))
+    result = tracker.process(image, 0.033, renderer.camera)
+    assert result.angles is None and result.filtered is None
+    assert result.rejection.reason == "jump"
+    assert result.rejected_angles.flexion == pytest.approx(math.radians(45), abs=math.radians(0.2))
+    result = tracker.process(image, 0.5, renderer.camera)  # 2.1 rad in 0.5 s: possible at 5 rad/s
+    assert result.rejection is None
+    assert result.angles.flexion == pytest.approx(math.radians(45), abs=math.radians(0.2))
 
 
 def test_marker_poses_are_reported_for_every_detected_layout_marker(renderer, layout):
