@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 from harness import REPO
 
-SHORT_RUN = ["--quick", "--profiles", "trajectory", "--duration", "1.0", "--settle", "1.0", "--rest", "0.2"]
+SHORT_RUN = ["--quick", "--plants", "nominal", "--profiles", "trajectory"]
+SHORT_RUN += ["--duration", "1.0", "--settle", "1.0", "--rest", "0.2"]
 
 
 def run_demo(results, domain_id: int, extra: list[str]) -> dict:
@@ -66,6 +67,41 @@ def test_the_same_figures_quiet_and_fast_or_loaded_and_paced(ros_domain, tmp_pat
         np.testing.assert_allclose(b[name][index_b], a[name][index_a], rtol=1e-9, atol=1e-12, err_msg=name)
     # Paced runs take about as long as they simulate; quiet fast runs are not slower than that.
     assert loaded["graph_runs"][0]["real_time_factor"] < 1.5
+    check_mcap(tmp_path / "quiet", a)
+
+
+def check_mcap(results, arrays: dict[str, np.ndarray]) -> None:
+    """The run's MCAP file reads back with the same libraries: the topics, counts and content recorded."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    (path,) = (results / "latest").glob("*.mcap")
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        counts = {
+            summary.channels[channel].topic: count
+            for channel, count in summary.statistics.channel_message_counts.items()
+        }
+        states = [
+            (message.log_time, decoded)
+            for _, _, message, decoded in reader.iter_decoded_messages(topics=["/wrist/controller_state"])
+        ]
+    expected = {"/wrist/controller_state", "/sim/ground_truth", "/wrist/joint_states", "/wrist/tendon_command",
+                "/sim/tendons", "/diagnostics", "/wrist/reference", "/aruco/markers", "/clock",
+                "/camera/image_raw", "/camera/camera_info", "/sim/tracker/joint_states"}  # fmt: skip
+    assert expected <= set(counts), f"missing topics: {expected - set(counts)}"
+    prefix = "computed_torque-nominal"
+    assert counts["/wrist/controller_state"] == len(arrays[f"{prefix}-state_t_ns"])
+    assert counts["/sim/ground_truth"] == len(arrays[f"{prefix}-truth_t_ns"])
+    assert counts["/wrist/reference"] == 1
+    index = {int(t): k for k, t in enumerate(arrays[f"{prefix}-state_t_ns"])}
+    commanding = [(t, state) for t, state in states if len(state.desired_positions)]
+    assert len(commanding) > 0.9 * len(states)
+    for log_time, state in commanding[:: max(1, len(commanding) // 20)]:
+        row = index[log_time]
+        assert list(state.desired_positions) == pytest.approx(arrays[f"{prefix}-state_desired"][row].tolist())
+        assert state.header.stamp.sec * 1_000_000_000 + state.header.stamp.nanosec == log_time
 
 
 def _busy(pid: int) -> bool:

@@ -13,6 +13,8 @@ records what the controller commanded, what the tracker measured and what the pl
     results/demo/<UTC time>/*.png          per motion angles and errors of both controllers, step responses,
                                            tensions, the workspace (wrist_bringup.demo_figures)
     results/demo/<UTC time>/run.npz        every recorded series, stamped in sim-time nanoseconds
+    results/demo/<UTC time>/<controller>-<plant>.mcap   every topic of that graph run (one camera frame in
+                                           ten), CDR with ros2msg schemas: Foxglove Studio, ros2 bag info
     results/demo/latest                    a link to the newest of these folders
 
 The rig runs in lockstep with the loop (wrist_sim.lockstep), so the figures are the same on a quiet or a
@@ -49,6 +51,7 @@ from wrist_bringup.demo_metrics import (
 from wrist_bringup.demo_program import PROFILES, Program, build_program
 from wrist_bringup.graph import load_graph, with_overrides
 from wrist_bringup.graph_runner import child_specs, graph_path
+from wrist_bringup.mcap_record import McapRecorder
 from wrist_bringup.runner import GraphProcesses
 
 JOINTS = ["wrist_flexion", "wrist_deviation"]
@@ -75,16 +78,24 @@ class RunDegradedError(RuntimeError):
 class DemoProbe:
     """An in-process node: records the graph's outputs, sends the program, pauses the rig."""
 
-    def __init__(self, domain_id: int) -> None:
+    IMAGE_DECIMATION = 10  # one camera frame in ten goes into the MCAP file
+
+    def __init__(self, domain_id: int, mcap_path: Path) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import QoSProfile
-        from sensor_msgs.msg import JointState
+        from rclpy.qos import QoSProfile, qos_profile_sensor_data
+        from rclpy.serialization import serialize_message
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import CameraInfo, Image, JointState
         from std_srvs.srv import SetBool
         from trajectory_msgs.msg import JointTrajectory
 
-        from wrist_interfaces.msg import ControllerState, TendonCommand
+        from wrist_interfaces.msg import ArucoMarkers, ControllerState, TendonCommand
+
+        self.serialize = serialize_message
+        self.mcap = McapRecorder(mcap_path)
+        self.images_seen = 0
 
         self.rclpy = rclpy
         self.context = rclpy.Context()
@@ -103,6 +114,18 @@ class DemoProbe:
         node.create_subscription(TendonCommand, "/wrist/tendon_command", self._on_command, deep)
         node.create_subscription(JointState, "/sim/tendons", self._on_tendons, deep)
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
+        for topic, msg_type, qos in (
+            ("/aruco/markers", ArucoMarkers, deep),
+            ("/wrist/motor_state", JointState, deep),
+            ("/sim/tracker/joint_states", JointState, deep),
+            ("/clock", Clock, deep),
+        ):
+            node.create_subscription(msg_type, topic, lambda m, t=topic: self._record(t, m), qos)
+        node.create_subscription(Image, "/camera/image_raw", self._on_image, qos_profile_sensor_data)
+        self.camera_info = None
+        node.create_subscription(
+            CameraInfo, "/camera/camera_info", self._on_camera_info, qos_profile_sensor_data
+        )
         self.reference = node.create_publisher(JointTrajectory, "/wrist/reference", 10)
         self.pause_client = node.create_client(SetBool, "/wrist_sim/pause")
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -116,6 +139,22 @@ class DemoProbe:
             self.executor.spin_once(timeout_sec=0.05)
 
     # -- recording ----------------------------------------------------------------------------------
+    def _record(self, topic: str, message) -> None:
+        """Into the MCAP file, at the message's stamp (sim time; /clock at its own)."""
+        stamp = message.clock if hasattr(message, "clock") else message.header.stamp
+        datatype = type(message).__module__.split(".")[0] + "/msg/" + type(message).__name__
+        self.mcap.add(topic, datatype, self.serialize(message), stamp.sec * NS + stamp.nanosec)
+
+    def _on_image(self, message) -> None:
+        self.images_seen += 1
+        if self.images_seen % self.IMAGE_DECIMATION == 1:
+            self._record("/camera/image_raw", message)
+            if self.camera_info is not None:
+                self._record("/camera/camera_info", self.camera_info)
+
+    def _on_camera_info(self, message) -> None:
+        self.camera_info = message
+
     def _on_state(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         row = (
@@ -127,27 +166,32 @@ class DemoProbe:
         )
         with self.lock:
             self.recording.state[stamp] = row
+        self._record("/wrist/controller_state", message)
 
     def _on_truth(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         with self.lock:
             self.recording.truth[stamp] = (tuple(message.position[:2]), tuple(message.velocity[:2]))
+        self._record("/sim/ground_truth", message)
 
     def _on_measured(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         rates = tuple(message.velocity[:2]) if len(message.velocity) == 2 else (np.nan, np.nan)
         with self.lock:
             self.recording.measured[stamp] = (tuple(message.position[:2]), rates)
+        self._record("/wrist/joint_states", message)
 
     def _on_command(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         with self.lock:
             self.recording.commands[stamp] = (tuple(message.tensions), tuple(message.lengths))
+        self._record("/wrist/tendon_command", message)
 
     def _on_tendons(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         with self.lock:
             self.recording.tendons[stamp] = (tuple(message.effort), tuple(message.position))
+        self._record("/sim/tendons", message)
 
     def _on_diagnostics(self, message) -> None:
         with self.lock:
@@ -155,6 +199,7 @@ class DemoProbe:
                 self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
                 self.diagnostics[status.name]["_message"] = status.message
             self.diagnostics_received += 1
+        self._record("/diagnostics", message)
 
     def latest_truth(self) -> float:
         with self.lock:
@@ -169,10 +214,14 @@ class DemoProbe:
             if not self.pause_client.wait_for_service(timeout_sec=0.5):
                 continue
             future = self.pause_client.call_async(SetBool.Request(data=pause))
-            while not future.done() and time.monotonic() < deadline:
+            attempt = min(deadline, time.monotonic() + 2.0)
+            while not future.done() and time.monotonic() < attempt:
                 time.sleep(0.01)
             if not future.done():
-                break
+                # Lost (a service answers only once it has discovered the client's reply reader): the
+                # call is idempotent, so ask again.
+                self.pause_client.remove_pending_request(future)
+                continue
             message = future.result().message
             if not pause:
                 return None
@@ -203,6 +252,7 @@ class DemoProbe:
             )  # fmt: skip
         message.header.stamp.sec, message.header.stamp.nanosec = divmod(round(program.start * NS), NS)
         self.reference.publish(message)
+        self._record("/wrist/reference", message)
         # The rig is paused: once every subscriber has the program, the controller holds it before the
         # first /clock of the run reaches it.
         if not self.reference.wait_for_all_acked(RclDuration(seconds=max(1.0, deadline - time.monotonic()))):
@@ -214,6 +264,7 @@ class DemoProbe:
         self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
         self.rclpy.try_shutdown(context=self.context)
+        self.mcap.close()
 
 
 def run_graph(
@@ -239,7 +290,7 @@ def run_graph(
     run_directory.mkdir(parents=True, exist_ok=True)
     processes = GraphProcesses(child_specs(graph, run_directory), output=log)
     processes.start()
-    probe = DemoProbe(domain_id)
+    probe = DemoProbe(domain_id, args.mcap_directory / f"{controller}-{plant}.mcap")
     exit_codes: dict[str, int | None] = {}
     wall_start = time.monotonic()
     try:
@@ -457,6 +508,8 @@ def run(args) -> int:
     log_path = workdir / "graph.log"
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     directory = Path(args.results) / stamp
+    directory.mkdir(parents=True, exist_ok=True)
+    args.mcap_directory = directory
     combos = [(c, p) for c in controllers for p in plants]
     print(f"demo: {len(combos)} graph run(s) of {len(segments)} motion(s) each; node logs in {log_path}")
     all_runs, infos, recordings = [], [], {}
@@ -507,7 +560,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--profiles", default="trajectory,step", help="comma-separated: trajectory, step")
     parser.add_argument("--controllers", default=",".join(CONTROLLERS), help="computed_torque, kinematic_pid")
     parser.add_argument("--plants", default=",".join(PLANTS), help="comma-separated plants")
-    parser.add_argument("--quick", action="store_true", help="one motion of each profile, computed torque")
+    parser.add_argument("--quick", action="store_true", help="flexion only, computed torque, nominal plant")
     parser.add_argument("--amplitude-deg", type=float, default=50.0, help="motion amplitude (°, at most 50)")
     parser.add_argument("--duration", type=float, default=2.0, help="duration of each move (sim s)")
     parser.add_argument("--settle", type=float, default=3.0, help="time held at the target (sim s)")
@@ -518,7 +571,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: random 120-199)")
     args = parser.parse_args(argv)
     if args.quick:
-        args.motions, args.controllers = "flexion", "computed_torque"
+        args.motions, args.controllers, args.plants = "flexion", "computed_torque", "nominal"
     return run(args)
 
 

@@ -174,7 +174,9 @@ class DriverNode(LifecycleNode):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.motor_state_pub = self.create_lifecycle_publisher(JointState, "/wrist/motor_state", 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(TendonCommand, "/wrist/tendon_command", self._on_command, 10)
+        self.command_subscription = self.create_subscription(
+            TendonCommand, "/wrist/tendon_command", self._on_command, 10
+        )
         self.create_service(Trigger, "~/zero", self._on_zero)
         # /diagnostics on the steady clock: it must go on when a simulated /clock stops (or never starts).
         self.create_timer(self._values["diagnostics_period"], self._publish_diagnostics, clock=steady)
@@ -429,6 +431,10 @@ class DriverNode(LifecycleNode):
             message=report.message,
             hardware_id=self._values["port"],
             values=[KeyValue(key=key, value=value) for key, value in report.values],
+        )
+        # Who commands the driver: publishers matched to /wrist/tendon_command (more than one is a conflict).
+        status.values.append(
+            KeyValue(key="command_publishers", value=str(self.command_subscription.get_publisher_count()))
         )
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()

@@ -117,7 +117,7 @@ class DeviceEmulator:
         self._running = threading.Event()
         self.faults = Faults()
         self.target_delay = 0.0
-        self.on_frames: Callable[[], None] | None = None  # called (on the I/O thread) after frames were handled
+        self.on_frames: Callable[[], None] | None = None  # called on the I/O thread after frames
         self._step_time = 0.0  # s of motion advanced through step(dt)
         self._delayed_targets: list[tuple[float, list[int]]] = []  # (step time due, targets)
         self.targets_received = 0

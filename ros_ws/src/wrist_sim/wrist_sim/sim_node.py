@@ -129,6 +129,8 @@ class SimNode(Node):
         )
         self._states_lock = threading.Lock()
         self._frame_lock = threading.Lock()
+        self._driver_command_publishers = 0  # from the driver's /diagnostics
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 10)
         self._pause_requested = p["start_paused"]
         self._paused = threading.Event()
         self._resume = threading.Event()
@@ -234,6 +236,21 @@ class SimNode(Node):
                 "/wrist/controller_state",
             ),
             ("driver", "subscribe to /wrist/tendon_command", self._driver_subscribed, None),
+            (
+                "driver",
+                "match the controller's /wrist/tendon_command (command_publishers on its /diagnostics)",
+                lambda: self._driver_command_publishers > 0,
+                None,
+            ),
+            (
+                "controller",
+                "be matched to /clock and /wrist/joint_states",
+                lambda: (
+                    self._matched_all(self.clock_publisher, "/clock")
+                    and self._matched_all(self.joint_state_publisher, "/wrist/joint_states")
+                ),
+                None,
+            ),
         )
         for role, what, done, topic in checks:
             while not self._stop.is_set():
@@ -247,6 +264,17 @@ class SimNode(Node):
             self.publish_clock()
             self._stop.wait(0.05)
         self.publish_clock()
+
+    def on_diagnostics(self, message: DiagnosticArray) -> None:
+        for status in message.status:
+            if status.name.endswith(": stepper serial link"):
+                values = {kv.key: kv.value for kv in status.values}
+                self._driver_command_publishers = int(values.get("command_publishers", "0") or 0)
+
+    def _matched_all(self, publisher, topic: str) -> bool:
+        """Every node that subscribes to ``topic`` (as the rig sees the graph) is matched to ``publisher``."""
+        subscribers = len(self.get_subscriptions_info_by_topic(topic))
+        return subscribers > 0 and publisher.get_subscription_count() >= subscribers
 
     def _driver_subscribed(self) -> bool:
         """The node that publishes /wrist/motor_state (the driver) subscribes to /wrist/tendon_command."""
