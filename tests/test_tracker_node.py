@@ -306,3 +306,98 @@ def test_no_debug_image_is_made_without_a_subscriber(tracker, ros_node, renderer
         "5 tracked frames in /diagnostics",
     )
     assert values["debug_images"] == "0"
+
+
+def test_a_camera_info_of_another_image_size_is_refused_with_the_reason(tracker, ros_node, renderer):
+    """1280x720 intrinsics (consistent in themselves) on 640x480 images: nothing is tracked with them."""
+    node, camera = tracker
+    joint_states = ros_node.collect(JointState, "/wrist/joint_states")
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    camera.info.width, camera.info.height = 1280, 720
+    camera.info.k = [1200.0, 0.0, 639.5, 0.0, 1200.0, 359.5, 0.0, 0.0, 1.0]
+    camera.info.p = [1200.0, 0.0, 639.5, 0.0, 0.0, 1200.0, 359.5, 0.0, 0.0, 0.0, 1.0, 0.0]
+
+    def refused():
+        values = diagnostic_values(diagnostics)
+        return values if values and int(values.get("camera_mismatch", "0")) >= 3 else None
+
+    values = publish_until(
+        camera,
+        lambda: image_message(renderer.render(FLEXION, DEVIATION), "mono8", camera.next_stamp()),
+        refused,
+        "3 images refused for the camera_info's size in /diagnostics",
+    )
+    assert values["level"] == DiagnosticStatus.ERROR
+    assert "640x480" in values["message"] and "1280x720" in values["message"]
+    assert "1280x720" in values["last_camera_mismatch"]
+    assert values["tracked"] == "0"
+    assert joint_states.snapshot() == []
+    assert node.alive
+
+
+def test_a_camera_info_whose_intrinsics_do_not_fit_its_size_is_refused(tracker, ros_node, renderer):
+    """640x480 as the size, 1280x720 intrinsics (principal point at the right edge): refused, not used."""
+    _, camera = tracker
+    joint_states = ros_node.collect(JointState, "/wrist/joint_states")
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    camera.info.k = [1200.0, 0.0, 639.5, 0.0, 1200.0, 359.5, 0.0, 0.0, 1.0]
+
+    def refused():
+        values = diagnostic_values(diagnostics)
+        return values if values and int(values.get("refused_camera_info", "0")) > 0 else None
+
+    values = publish_until(
+        camera,
+        lambda: image_message(renderer.render(FLEXION, DEVIATION), "mono8", camera.next_stamp()),
+        refused,
+        "a refused camera_info in /diagnostics",
+    )
+    assert "principal point" in values["last_refused_camera_info"]
+    assert values["level"] == DiagnosticStatus.WARN and "camera_info" in values["message"]
+    assert joint_states.snapshot() == []
+
+
+def test_a_rejected_fit_gives_no_joint_state_but_its_markers_and_a_named_warning(tracker, ros_node, renderer):
+    """A jump no wrist makes (-45/-45 deg to +45/+40 deg in 33 ms): the frames are rejected by the jump gate
+    (no joint state with their stamps), still acknowledged on /aruco/markers, and named on /diagnostics."""
+    _, camera = tracker
+    joint_states = ros_node.collect(JointState, "/wrist/joint_states")
+    markers = ros_node.collect(ArucoMarkers, "/aruco/markers")
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    before = renderer.render(math.radians(-45.0), math.radians(-45.0))
+    after = renderer.render(math.radians(45.0), math.radians(40.0))
+    stamps = []
+
+    def make(pixels):
+        def image():
+            stamps.append(camera.next_stamp())
+            return image_message(pixels, "mono8", stamps[-1])
+
+        return image
+
+    publish_until(camera, make(before), lambda: bool(joint_states.snapshot()), "a joint state at -45/-45 deg")
+    accepted = {_stamp_ns(message) for message in joint_states.snapshot()}
+    last_accepted = max(accepted)
+    first_after = len(stamps)
+
+    def rejected():
+        values = diagnostic_values(diagnostics)
+        return values if values and int(values.get("rejected_jump", "0")) >= 1 else None
+
+    values = publish_until(camera, make(after), rejected, "a jump rejection in /diagnostics")
+    assert "jump" in values["last_rejected_jump"]
+    assert any(
+        status.level == DiagnosticStatus.WARN and "jump" in status.message
+        for array in diagnostics.snapshot()
+        for status in array.status
+    )
+    # every frame of the jump processed within 0.3 s (at 5 rad/s, 1.55 rad + 3 deg: still too far) was
+    # acknowledged and gave no joint state
+    too_soon = {s for s in stamps[first_after:] if s - last_accepted < 300_000_000}
+    acknowledged = {_stamp_ns(message) for message in markers.snapshot()} & too_soon
+    assert acknowledged, "no /aruco/markers for the rejected frames"
+    assert not acknowledged & {_stamp_ns(message) for message in joint_states.snapshot()}
+
+
+def _stamp_ns(message) -> int:
+    return message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec

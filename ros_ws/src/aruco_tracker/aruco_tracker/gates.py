@@ -110,10 +110,11 @@ def check_jump(
     previous_stamp: float,
     settings: GateSettings,
 ) -> Rejection | None:
-    """The consistency gate against the last accepted measurement (``previous``, at ``previous_stamp``)."""
-    if previous is None:
+    """The consistency gate against the last accepted measurement (``previous``, at ``previous_stamp``); none
+    when there is none, or when time went back (a replay restarted, a simulation reset): nothing to judge by."""
+    if previous is None or stamp < previous_stamp:
         return None
-    interval = max(stamp - previous_stamp, 0.0)
+    interval = stamp - previous_stamp
     allowed = settings.max_wrist_rate * interval + settings.jump_tolerance
     turned = float(np.linalg.norm(log_so3(previous.T_base_tip[:3, :3].T @ angles.T_base_tip[:3, :3])))
     if turned <= allowed:

@@ -6,6 +6,13 @@ Publishes   /wrist/joint_states (sensor_msgs/JointState, stamped with the image'
 rates),
             /aruco/markers (wrist_interfaces/ArucoMarkers), /aruco/debug_image (bgr8, only while subscribed),
             /diagnostics (diagnostic_msgs/DiagnosticArray).
+
+A frame whose fit fails one of the tracker's gates (aruco_tracker.gates: reprojection, range, jump) gives no
+joint state; it is counted by reason (rejected_<reason>) and named on /diagnostics (WARN). /aruco/markers is
+still published for it, after the joint state when there is one: the simulated rig's lockstep takes it, with
+the image's stamp, as the frame's acknowledgement. A camera_info whose intrinsics do not fit its own size is
+refused (and the last model dropped); images of another size than the camera_info are not tracked
+(camera_mismatch, ERROR on /diagnostics).
 """
 
 from __future__ import annotations
@@ -25,8 +32,9 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from aruco_tracker.camera_info import CameraInfoError, camera_model_from_info
+from aruco_tracker.camera_info import CameraInfoError, CameraMismatchError, camera_model_from_info
 from aruco_tracker.detection import CORNER_REFINEMENT, DetectorSettings
+from aruco_tracker.gates import REASONS, GateSettings
 from aruco_tracker.geometry import log_so3, quaternion_from_rotation
 from aruco_tracker.image_conversion import ImageFormatError, image_to_array, to_gray
 from aruco_tracker.layout import LayoutError, default_layout_path, load_layout
@@ -79,6 +87,34 @@ PARAMETERS = {
         "time without both bodies before diagnostics turn WARN (s)", floating=(0.0, 60.0)
     ),
     "diagnostics_period": _descriptor("diagnostics publishing period (s)", floating=(0.05, 1.0)),
+    "max_principal_point_offset": _descriptor(
+        "camera_info refused if K's principal point is farther than this fraction of the width (height) "
+        "from the image's centre (intrinsics of another image size)",
+        floating=(0.01, 1.0),
+    ),
+    "max_reprojection_error": _descriptor(
+        "a body fit is rejected beyond this reprojection error (px; weighted RMS over its markers' corners, "
+        "corrected for the 6 fitted pose parameters)",
+        floating=(0.01, 100.0),
+    ),
+    "wrist_limit": _descriptor(
+        "the wrist's range of flexion and deviation (rad; wrist_control's reference limit)",
+        floating=(0.01, 3.1416),
+    ),
+    "range_margin": _descriptor(
+        "angles up to wrist_limit + range_margin are accepted, beyond rejected (rad)", floating=(0.0, 3.1416)
+    ),
+    "max_torsion": _descriptor(
+        "a measurement with |torsion| beyond this is rejected (rad)", floating=(0.001, 3.1416)
+    ),
+    "max_wrist_rate": _descriptor(
+        "fastest wrist rotation: a turn beyond max_wrist_rate * dt + jump_tolerance since the last accepted "
+        "pose is rejected (rad/s)",
+        floating=(0.01, 1000.0),
+    ),
+    "jump_tolerance": _descriptor(
+        "turn allowed on top of max_wrist_rate * dt (rad; measurement noise)", floating=(0.0, 3.1416)
+    ),
 }
 
 
@@ -99,10 +135,16 @@ class TrackerNode(Node):
             "refused_images": 0,
             "refused_camera_info": 0,
             "no_camera_info": 0,
+            "camera_mismatch": 0,
             "tracking_errors": 0,
             "duplicate_frames": 0,
             "debug_images": 0,
+            **{f"rejected_{reason}": 0 for reason in REASONS},
         }
+        self.camera_mismatch: str | None = None  # why the last image was not tracked with the camera model
+        self.rejections_since_report: dict[
+            str, int
+        ] = {}  # reason -> rejected frames since the last diagnostics
         self.last_errors: dict[str, str] = {}  # counter -> the last message that incremented it
         self.latencies = deque(maxlen=100)
         self.reprojection = deque(maxlen=100)
@@ -142,7 +184,15 @@ class TrackerNode(Node):
         filtering = FilterSettings(
             values["acceleration_density"], values["measurement_std"], values["max_gap"]
         )
-        return WristTracker(layout, detector, filtering)
+        gates = GateSettings(
+            max_reprojection_error=values["max_reprojection_error"],
+            wrist_limit=values["wrist_limit"],
+            range_margin=values["range_margin"],
+            max_torsion=values["max_torsion"],
+            max_wrist_rate=values["max_wrist_rate"],
+            jump_tolerance=values["jump_tolerance"],
+        )
+        return WristTracker(layout, detector, filtering, gates, values["max_principal_point_offset"])
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         values = dict(self._values)
@@ -165,8 +215,14 @@ class TrackerNode(Node):
     # -- callbacks ----------------------------------------------------------------------------------------
     def _on_camera_info(self, info: CameraInfo) -> None:
         try:
-            self.camera = camera_model_from_info(info, rectified=self._values["image_is_rectified"])
+            self.camera = camera_model_from_info(
+                info,
+                rectified=self._values["image_is_rectified"],
+                max_principal_point_offset=self._values["max_principal_point_offset"],
+            )
         except CameraInfoError as error:
+            # the camera's model is no longer known: no tracking with an older one until a valid one comes
+            self.camera = None
             self._refuse("refused_camera_info", f"/camera/camera_info refused: {error}")
 
     def _on_image(self, message: Image) -> None:
@@ -184,12 +240,13 @@ class TrackerNode(Node):
             )
             return
         if (gray.shape[1], gray.shape[0]) != (self.camera.width, self.camera.height):
-            self._refuse(
-                "refused_images",
-                f"/camera/image_raw refused: size {gray.shape[1]}x{gray.shape[0]} differs from camera_info's "
-                f"{self.camera.width}x{self.camera.height}",
+            self.camera_mismatch = (
+                f"/camera/image_raw is {gray.shape[1]}x{gray.shape[0]} but /camera/camera_info is "
+                f"{self.camera.width}x{self.camera.height}: not tracking with intrinsics of another image size"
             )
+            self._refuse("camera_mismatch", self.camera_mismatch)
             return
+        self.camera_mismatch = None
         stamp_ns = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
         if stamp_ns == self.last_stamp_ns:
             # The same frame again (a publisher re-sending what it thinks was lost): processed once only, so
@@ -199,6 +256,10 @@ class TrackerNode(Node):
         self.last_stamp_ns = stamp_ns
         try:
             result = self.tracker.process(gray, stamp_ns * 1e-9, self.camera)
+        except CameraMismatchError as error:  # checked above; the core checks again
+            self.camera_mismatch = f"/camera/image_raw not tracked: {error}"
+            self._refuse("camera_mismatch", self.camera_mismatch)
+            return
         except (cv2.error, ValueError, np.linalg.LinAlgError) as error:
             # OpenCV or the solver failing on an odd frame must not take the node down: count it, go on
             self._refuse("tracking_errors", f"tracking failed on an image: {error}")
@@ -216,6 +277,12 @@ class TrackerNode(Node):
             joint_state.velocity = [float(value) for value in result.rates]
             self.joint_pub.publish(joint_state)
             self.reprojection.append(max(body.reprojection_error for body in result.bodies.values()))
+        elif result.rejection is not None:  # a fit the gates refused: no joint state, counted by reason
+            reason = result.rejection.reason
+            self.rejections_since_report[reason] = self.rejections_since_report.get(reason, 0) + 1
+            self._refuse(
+                f"rejected_{reason}", f"fit rejected ({result.rejection}): no joint state for the frame"
+            )
         # After the joint state, always: the simulated rig's lockstep takes /aruco/markers as the frame's
         # acknowledgement, and publishing is synchronous, so the joint state is on its way to every
         # subscriber before the markers (and the /clock they release) are.
@@ -263,6 +330,9 @@ class TrackerNode(Node):
         if result.filtered is not None:
             text = f"flex {np.degrees(result.filtered[0]):+.2f} dev {np.degrees(result.filtered[1]):+.2f} deg"
             cv2.putText(canvas, text, (10, 25), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 255, 0), 2)
+        elif result.rejection is not None:
+            text = f"rejected: {result.rejection.reason}"
+            cv2.putText(canvas, text, (10, 25), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 0, 255), 2)
         image = Image(height=canvas.shape[0], width=canvas.shape[1], encoding="bgr8", is_bigendian=0)
         image.header = header
         image.step = canvas.shape[1] * 3
@@ -273,19 +343,36 @@ class TrackerNode(Node):
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=f"{NODE_NAME}: tracking", hardware_id="camera")
         lost_for = None if self.last_tracked_wall is None else time.monotonic() - self.last_tracked_wall
+        rejected = ", ".join(f"{reason} {count}" for reason, count in self.rejections_since_report.items())
+        self.rejections_since_report = {}
+        last = self.last_result
         if self.camera is None:
             status.level, status.message = DiagnosticStatus.WARN, "waiting for a valid /camera/camera_info"
+            if "refused_camera_info" in self.last_errors:
+                status.message += f" (last {self.last_errors['refused_camera_info']})"
+        elif self.camera_mismatch is not None:
+            status.level, status.message = DiagnosticStatus.ERROR, self.camera_mismatch
         elif self.counts["frames"] == 0:
             status.level, status.message = DiagnosticStatus.WARN, "no images on /camera/image_raw yet"
         elif lost_for is None or lost_for > self._values["lost_warn_after"]:
-            lost = self.last_result.lost_bodies if self.last_result is not None else ["base", "hand"]
             status.level = DiagnosticStatus.WARN
-            status.message = f"body lost ({', '.join(lost) or 'image refused'}): no wrist angles published"
+            if last is not None and last.rejection is not None:
+                status.message = f"fit rejected ({last.rejection}): no wrist angles published"
+            else:
+                lost = last.lost_bodies if last is not None else ["base", "hand"]
+                status.message = (
+                    f"body lost ({', '.join(lost) or 'image refused'}): no wrist angles published"
+                )
+        elif rejected:
+            status.level = DiagnosticStatus.WARN
+            status.message = (
+                f"tracking, but fits rejected since the last report ({rejected}): "
+                "no joint state for those frames"
+            )
         else:
             status.level, status.message = DiagnosticStatus.OK, "tracking base and hand"
         latencies = np.array(self.latencies) * 1e3 if self.latencies else np.zeros(1)
         mean_reprojection = np.mean(self.reprojection) if self.reprojection else float("nan")
-        last = self.last_result
         torsion = f"{last.angles.torsion:.5f}" if last is not None and last.angles is not None else "unknown"
         values = {
             "torsion_rad": torsion,  # ω_z of the last measurement (DESIGN.md §2: reported separately)

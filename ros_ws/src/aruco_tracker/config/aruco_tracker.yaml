@@ -26,3 +26,23 @@ aruco_tracker:
     lost_warn_after: 0.2
     # /diagnostics publishing period (s); >= 1 Hz as the project requires.
     diagnostics_period: 1.0
+    # camera_info is refused if K's principal point lies farther than this fraction of its width (height)
+    # from the image's centre: intrinsics of another image size (1280x720 ones on 640x480 put it 0.5 off).
+    max_principal_point_offset: 0.2
+    # Gates on every frame's fit (aruco_tracker.gates). A rejected frame publishes no joint state, feeds no
+    # filter, is counted by reason (rejected_reprojection / _range / _jump) and named on /diagnostics (WARN).
+    # A body's fit error (px: its markers' RMS reprojection error, weighted as in the fit, x sqrt(2n/(2n-6))
+    # for n corners) beyond this is rejected; clean views with the "edges" refinement stay at <= 0.16 px
+    # (default sequence) and <= 0.9 px (10 mm markers, 320x240); raise it for the "subpix" or "none" ones.
+    max_reprojection_error: 1.0
+    # The wrist's range of flexion and deviation (rad; 50 deg, wrist_control.trajectories.LIMIT) and the
+    # margin beyond it still accepted (rad; 25 deg: the GVS rod reaches 72 deg under high tension). The wrong
+    # solution of an ambiguous single-marker view lands at 80-110 deg of bend or tens of degrees of torsion.
+    wrist_limit: 0.872665
+    range_margin: 0.436332
+    max_torsion: 0.174533                 # |torsion| (omega_z, rad; 10 deg) beyond which a fit is rejected
+    # Fastest wrist rotation (rad/s) and the noise allowance (rad; 3 deg): a turn larger than
+    # max_wrist_rate * dt + jump_tolerance since the last accepted measurement is rejected as a jump. The
+    # allowance grows with dt, so after a run of rejections the tracker re-acquires (at most pi / rate s).
+    max_wrist_rate: 5.0
+    jump_tolerance: 0.0523599
