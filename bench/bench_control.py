@@ -5,12 +5,15 @@ Four motions (ulnar, radial, flexion, extension: neutral → ±50° along a 2 s 
 
     ideal     the true angles fed back every control step (the paper's simulation study)
     tracker   angles with the tracker's noise (0.05° RMS) and 50 ms of camera + processing latency
-    mismatch  tracker-like feedback, and a plant whose springs are 10 % stiffer and hand 20 % heavier
+    mismatch  tracker-like feedback, and the paper's named failure: springs 20 % softer than the controller's
+              model and a 0.5 kg payload in the hand (the demo's mismatch plant)
+
+and two profiles: the quintic trajectory, and a step of the reference to ±50° (settling measured from it).
 
 Each run closes the loop through the driver's tendon↔motor mapping on the GVS plant with elastic tendons and
 microstepped motors (wrist_control.evaluation). Prints a table and writes results/bench/control.json.
 
-    python bench/bench_control.py [--scenarios ideal,tracker,mismatch] [--hold 4.0]
+    python bench/bench_control.py [--scenarios ideal,tracker,mismatch] [--profiles trajectory,step] [--hold 4.0]
 """
 
 from __future__ import annotations
@@ -41,7 +44,8 @@ SCENARIOS = {
     "mismatch": {
         "measurement_noise": np.deg2rad(0.05),
         "measurement_delay": 0.05,
-        "mismatch": {"springs.rate": 1.1, "hand.mass": 1.2},
+        "mismatch": {"springs.rate": 0.8},
+        "payload_mass": 0.5,
     },
 }
 
@@ -49,6 +53,7 @@ SCENARIOS = {
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenarios", default="ideal,tracker,mismatch")
+    parser.add_argument("--profiles", default="trajectory,step")
     parser.add_argument("--hold", type=float, default=4.0)
     parser.add_argument("--output", default="results/bench/control.json")
     args = parser.parse_args()
@@ -56,39 +61,42 @@ def main() -> None:
     parameters = load_defaults(default_params_path(), "wrist_controller", SPECS)
     results = {"parameters": {k: v for k, v in parameters.items() if k != "wrist_config"}, "runs": []}
     header = (
-        f"{'scenario':9} {'law':16} {'motion':10} {'RMSE °':>8} {'RMSE °/s':>9} {'settle s':>9} {'SSE °':>8} "
-        f"{'overshoot °':>11} {'peak N':>7} {'energy J':>9} | {'paper settle':>12} {'paper SSE':>9}"
+        f"{'scenario':9} {'profile':10} {'law':16} {'motion':10} {'RMSE °':>8} {'RMSE °/s':>9} {'settle s':>9} "
+        f"{'SSE °':>8} {'overshoot °':>11} {'peak N':>7} {'energy J':>9} | {'paper settle':>12} {'paper SSE':>9}"
     )
     print(header)
     print("-" * len(header))
     for scenario_name in [s for s in args.scenarios.split(",") if s]:
-        scenario = Scenario(hold=args.hold, **SCENARIOS[scenario_name])
-        for mode in ("computed_torque", "pid"):
-            for motion in ("ulnar", "radial", "flexion", "extension"):
-                target = np.deg2rad(50.0) * np.asarray(MOTIONS[motion])
-                started = time.perf_counter()
-                run = simulate(wrist, mode, parameters, target, scenario)
-                wall = time.perf_counter() - started
-                m = run.metrics
-                paper = PAPER[motion][0:2] if mode == "computed_torque" else PAPER[motion][2:4]
+        for profile in [p for p in args.profiles.split(",") if p]:
+            scenario = Scenario(hold=args.hold, profile=profile, **SCENARIOS[scenario_name])
+            for mode in ("computed_torque", "pid"):
+                for motion in ("ulnar", "radial", "flexion", "extension"):
+                    target = np.deg2rad(50.0) * np.asarray(MOTIONS[motion])
+                    started = time.perf_counter()
+                    run = simulate(wrist, mode, parameters, target, scenario)
+                    wall = time.perf_counter() - started
+                    m = run.metrics
+                    paper = PAPER[motion][0:2] if mode == "computed_torque" else PAPER[motion][2:4]
+                    print(
+                        f"{scenario_name:9} {profile:10} {mode:16} {motion:10} {np.rad2deg(m.rmse_angle):8.4f} "
+                        f"{np.rad2deg(m.rmse_rate):9.4f} {m.settling_time:9.2f} "
+                        f"{np.rad2deg(m.steady_state_error):8.4f} {np.rad2deg(m.overshoot):11.4f} "
+                        f"{m.peak_tension:7.2f} {m.actuator_energy:9.4f} | {paper[0]:12.2f} {paper[1]:9.3f}"
+                    )
+                    results["runs"].append(
+                        {"scenario": scenario_name, "profile": profile, "law": mode, "motion": motion,
+                         "wall_s": wall, "sim_s": float(run.t[-1]), **m.as_dict(), "paper_settling_s": paper[0],
+                         "paper_sse_deg": paper[1]}
+                    )  # fmt: skip
+            for mode in ("computed_torque", "pid"):
+                rows = [r for r in results["runs"]
+                        if r["scenario"] == scenario_name and r["law"] == mode and r["profile"] == profile]  # fmt: skip
+                angle = np.mean([np.rad2deg(r["rmse_angle"]) for r in rows])
+                rate = np.mean([np.rad2deg(r["rmse_rate"]) for r in rows])
                 print(
-                    f"{scenario_name:9} {mode:16} {motion:10} {np.rad2deg(m.rmse_angle):8.4f} "
-                    f"{np.rad2deg(m.rmse_rate):9.4f} {m.settling_time:9.2f} {np.rad2deg(m.steady_state_error):8.4f} "
-                    f"{np.rad2deg(m.overshoot):11.4f} {m.peak_tension:7.2f} {m.actuator_energy:9.4f} | "
-                    f"{paper[0]:12.2f} {paper[1]:9.3f}"
+                    f"{scenario_name:9} {profile:10} {mode:16} {'average':10} {angle:8.4f} {rate:9.4f}   "
+                    f"(paper average RMSE {PAPER_RMSE[mode][0]}° and {PAPER_RMSE[mode][1]}°/s)"
                 )
-                results["runs"].append(
-                    {"scenario": scenario_name, "law": mode, "motion": motion, "wall_s": wall,
-                     "sim_s": float(run.t[-1]), **m.as_dict(), "paper_settling_s": paper[0], "paper_sse_deg": paper[1]}
-                )  # fmt: skip
-        for mode in ("computed_torque", "pid"):
-            rows = [r for r in results["runs"] if r["scenario"] == scenario_name and r["law"] == mode]
-            angle = np.mean([np.rad2deg(r["rmse_angle"]) for r in rows])
-            rate = np.mean([np.rad2deg(r["rmse_rate"]) for r in rows])
-            print(
-                f"{scenario_name:9} {mode:16} {'average':10} {angle:8.4f} {rate:9.4f}   "
-                f"(paper average RMSE {PAPER_RMSE[mode][0]}° and {PAPER_RMSE[mode][1]}°/s)"
-            )
     output = Path(args.output)
     output.parent.mkdir(parents=True, exist_ok=True)
     output.write_text(json.dumps(results, indent=2))

@@ -16,7 +16,8 @@ import numpy as np
 
 from .loop import ControlLoop
 from .metrics import Metrics, evaluate
-from .trajectories import Trajectory
+from .reference import SampledReference
+from .trajectories import JOINT_NAMES, Trajectory
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,8 @@ class Scenario:
     measurement_noise: float = 0.0  # rad, standard deviation of the measured angles
     measurement_delay: float = 0.0  # s, age of the measurement the controller sees
     mismatch: dict[str, float] = field(default_factory=dict)  # plant config factors (wrist_model.plant)
+    payload_mass: float = 0.0  # kg held by the plant's hand (the controller's model does not know it)
+    profile: str = "trajectory"  # "trajectory": a quintic of motion_duration; "step": the reference jumps
     seed: int = 0
 
 
@@ -68,12 +71,20 @@ def simulate(model, mode: str, parameters: dict, target: np.ndarray, scenario: S
     from wrist_model.plant import PlantParameters, WristPlant, scale_config
     from wrist_model.wrist import WristModel
 
-    plant_model = WristModel(scale_config(model.config, scenario.mismatch)) if scenario.mismatch else model
+    # The plant's own model: mismatched, or loaded with a payload after its zero (as the simulated rig does).
+    own = scenario.mismatch or scenario.payload_mass
+    plant_model = WristModel(scale_config(model.config, scenario.mismatch or {})) if own else model
     plant = WristPlant(plant_model, PlantParameters.from_wrist(plant_model))
+    if scenario.payload_mass:
+        plant_model.set_payload(scenario.payload_mass)
     mapping = driver_mapping(model, PlantParameters.from_wrist(model))
     loop = ControlLoop(model, mode, parameters)
-    trajectory = Trajectory(np.array([np.zeros(2), target]), np.array([scenario.motion_duration]))
-    loop.set_reference(trajectory)
+    if scenario.profile == "step":
+        loop.set_reference(SampledReference(JOINT_NAMES, [0.0, 1e-6], [np.zeros(2), target]))
+    elif scenario.profile == "trajectory":
+        loop.set_reference(Trajectory(np.array([np.zeros(2), target]), np.array([scenario.motion_duration])))
+    else:
+        raise ValueError(f"profile must be 'trajectory' or 'step', got {scenario.profile!r}")
     rng = np.random.default_rng(scenario.seed)
     dt = plant.integrator.dt
     control_period = 1.0 / scenario.control_rate
