@@ -37,8 +37,21 @@ def test_rectified_image_uses_p_and_no_distortion(renderer):
         ({"distortion_model": "equidistant"}, "equidistant"),
         ({"d": [0.1, 0.2, 0.3]}, "d has 3 coefficients"),
         ({"width": 0}, "size"),
+        ({"width": 0, "height": 0}, "calibrated image size is needed"),
+        # 1280x720 intrinsics said to be of a 640x480 image: the principal point at its right edge
+        ({"k": [1200.0, 0.0, 639.5, 0.0, 1200.0, 359.5, 0.0, 0.0, 1.0]}, "principal point"),
+        # 640x480 intrinsics said to be of a 1280x720 image
+        ({"width": 1280, "height": 720}, "intrinsics of another image size"),
     ],
 )
 def test_unusable_camera_info_is_refused_naming_the_field(renderer, changes, words):
     with pytest.raises(CameraInfoError, match=words):
         camera_model_from_info(info_message(renderer.camera, **changes))
+
+
+def test_a_principal_point_off_centre_within_the_tolerance_is_accepted(renderer):
+    k = list(renderer.K.ravel())
+    k[2] += 0.15 * renderer.width  # 15 % of the width off centre: a cropped sensor, say
+    assert camera_model_from_info(info_message(renderer.camera, k=k)).K[0, 2] == pytest.approx(k[2])
+    with pytest.raises(CameraInfoError, match="principal point"):
+        camera_model_from_info(info_message(renderer.camera, k=k), max_principal_point_offset=0.1)
