@@ -301,7 +301,7 @@ def run_graph(
         probe.send_program(program, time.monotonic() + 30.0)
         probe.pause(False, time.monotonic() + 30.0)
         run_start = time.monotonic()
-        last_print = 0.0
+        last_print = run_start
         end = program.end + 0.05
         while probe.latest_truth() < end:
             dead = [c.name for c in processes.children if processes.returncode(c.name) is not None]
