@@ -450,6 +450,34 @@ def write_report(directory: Path, summary: dict, infos: list[dict], recordings: 
         paper = PAPER_TABLE_II[motion]
         lines.append(f"| {motion} | {pick('computed_torque')} | {paper[0]} / {paper[1]} "
                      f"| {pick('kinematic_pid')} | {paper[2]} / {paper[3]} |")  # fmt: skip
+    lines += ["", "## Mean RMSE over the motions, against the paper", "",
+              "| controller | plant | profile | RMSE (°) | RMSE rate (°/s) | paper simulation | paper rig |",
+              "|---|---|---|---|---|---|---|"]  # fmt: skip
+    groups: dict[tuple[str, str, str], list[dict]] = {}
+    for r in runs:
+        groups.setdefault((r["controller"], r["plant"], r["profile"]), []).append(r)
+    for (controller, plant, profile), members in groups.items():
+        angle = float(np.mean([r["rmse_angle_deg"] for r in members]))
+        rate = float(np.mean([r["rmse_rate_deg_s"] for r in members]))
+        simulation, rig = ("0.027° / 0.031°/s", "0.09° / 0.07°/s") if controller == "computed_torque" else (
+            "0.241° / 0.292°/s", "—")  # fmt: skip
+        lines.append(
+            f"| {controller} | {plant} | {profile} | {angle:.3f} | {rate:.3f} | {simulation} | {rig} |"
+        )
+    lines += [
+        "",
+        "## What differs from the paper's setup",
+        "",
+        "The paper's simulation fed back the true angles to actuators that produce the commanded tensions; its rig "
+        "measured with a camera and drove real steppers. Here the whole graph is in the loop: the plant is the GVS rod "
+        "with elastic tendons on microstepped, slew-limited stepper spools (a command is a position, and tension comes "
+        "from the tendon's stretch), the feedback is the ArUco tracker on rendered 640×480 images (30 Hz, 50 ms from "
+        "exposure to joint state, its own error against the truth in the table), the commands go through the driver "
+        "and the emulated Arduino over a pseudo-terminal (5 ms to targets in force), and the controller runs at "
+        "100 Hz. The step profile is a jump of the reference to 50°, which the paper's trajectories never asked of "
+        "its controller; the motors' speed limit bounds every step response. The mismatch plant has springs 20 % "
+        "softer than the controller's model and a 0.5 kg payload the controller does not know of.",
+    ]
     lines += ["", "## Graph runs", "", "| controller | plant | sim s | wall s | real-time factor | problems |",
               "|---|---|---|---|---|---|"]  # fmt: skip
     for info in infos:
@@ -457,13 +485,13 @@ def write_report(directory: Path, summary: dict, infos: list[dict], recordings: 
                      f"| {info['wall_seconds']:.1f} | {info['real_time_factor']:.2f} "
                      f"| {'; '.join(info['problems']) or 'none'} |")  # fmt: skip
     (directory / "report.md").write_text("\n".join(lines) + "\n")
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
+    if not recordings:
         return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     figure, axes = plt.subplots(len(recordings), 2, sharex=True, figsize=(12, 2.6 * len(recordings)),
                                 squeeze=False)  # fmt: skip
     for row, ((controller, plant), recording) in enumerate(recordings.items()):
