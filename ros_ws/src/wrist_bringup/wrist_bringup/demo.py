@@ -554,7 +554,7 @@ def run(args) -> int:
                   f"(elapsed {elapsed:.0f} s{remaining})", flush=True)  # fmt: skip
             try:
                 runs, info, recording = run_graph(controller, plant, segments, args, workdir, log)
-            except RunDegradedError as error:
+            except (RunDegradedError, ValueError) as error:
                 print(f"demo: FAILED: {controller}/{plant}: {error} (node logs: {log_path})", file=sys.stderr)
                 return 1
             all_runs += runs

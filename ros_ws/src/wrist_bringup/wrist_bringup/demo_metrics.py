@@ -49,12 +49,10 @@ def settling_after(t: np.ndarray, error: np.ndarray, band: float, since: float) 
 def segment_metrics(recording: Recording, segment: Segment, command_latency: float) -> dict:
     """The figures of one segment over its scored window [start, end] (sim time)."""
     start_ns, end_ns = round(segment.start * NS), round(segment.end * NS)
-    ticks = sorted(t for t in recording.state if start_ns <= t <= end_ns)
-    missing = [t for t in ticks if t not in recording.truth]
-    if not ticks or missing:
-        raise ValueError(
-            f"{segment.motion}/{segment.profile}: {len(missing)} of {len(ticks)} ticks have no ground truth"
-        )
+    # Ticks without a ground truth are left out here; recording_gaps names them (the run is then degraded).
+    ticks = sorted(t for t in recording.state if start_ns <= t <= end_ns and t in recording.truth)
+    if len(ticks) < 2:
+        raise ValueError(f"{segment.motion}/{segment.profile}: no ticks with ground truth in its window")
     t = np.array(ticks, dtype=float) / NS
     desired = np.array([recording.state[k][1] for k in ticks])
     desired_rate = np.array([recording.state[k][2] for k in ticks])

@@ -40,8 +40,9 @@ class ControllerNode(Node):
         self.last_result = None
         self.feedback_stamp = None  # builtin_interfaces/Time of the latest joint state
 
-        self.command_publisher = self.create_publisher(TendonCommand, "/wrist/tendon_command", 10)
-        self.state_publisher = self.create_publisher(ControllerState, "/wrist/controller_state", 10)
+        # 1000 deep (10 s at 100 Hz): a reliable recorder that lags on a loaded machine loses no sample.
+        self.command_publisher = self.create_publisher(TendonCommand, "/wrist/tendon_command", 1000)
+        self.state_publisher = self.create_publisher(ControllerState, "/wrist/controller_state", 1000)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(JointState, "/wrist/joint_states", self.on_joint_state, 10)
         self.create_subscription(JointTrajectory, "/wrist/reference", self.on_reference, 10)

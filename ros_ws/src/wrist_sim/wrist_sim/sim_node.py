@@ -39,6 +39,7 @@ from wrist_sim.rig import RigConfig, SimulatedRig
 from wrist_sim.sim_clock import SimClock
 
 JOINT_NAMES = ["wrist_flexion", "wrist_deviation"]
+RECORDED = 2000  # history depth of the streams a recorder keeps (about 15 s of the rig's output)
 
 
 def _ns(stamp) -> int:
@@ -103,9 +104,10 @@ class SimNode(Node):
         self.info_publisher = self.create_publisher(
             CameraInfo, "/camera/camera_info", qos_profile_sensor_data
         )
-        self.truth_publisher = self.create_publisher(JointState, "/sim/ground_truth", 100)
-        self.joint_state_publisher = self.create_publisher(JointState, "/wrist/joint_states", 10)
-        self.tendons_publisher = self.create_publisher(JointState, "/sim/tendons", 100)
+        # Deep histories: a reliable recorder that lags (a loaded machine) still gets every sample.
+        self.truth_publisher = self.create_publisher(JointState, "/sim/ground_truth", RECORDED)
+        self.joint_state_publisher = self.create_publisher(JointState, "/wrist/joint_states", RECORDED)
+        self.tendons_publisher = self.create_publisher(JointState, "/sim/tendons", RECORDED)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
 
         # Acknowledgements of the loop, received on the executor's threads, read by the rig's thread.
