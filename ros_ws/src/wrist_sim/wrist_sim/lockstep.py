@@ -4,8 +4,9 @@ The rig advances in steps of ``step`` s of simulated time, t_k = k·step (intege
 and moves on from t_k only once the loop has handled what t_k gave it. One cycle, at t_k:
 
 1. a frame is *exposed* when t_k reaches the next camera instant (n / camera_rate, n ≥ 1): the image of the plant
-   as it is at t_k, stamped t_k, rendered and published at once (on a worker, while the loop goes on), so
-   the tracker works on it in parallel with the loop;
+   as it is at t_k, stamped t_k, rendered on a worker while the loop goes on and published as soon as it is
+   ready and the frame before it was handled (frames reach the tracker in order; one lost on the way is
+   sent again before any later one), so the tracker works on it in parallel with the loop;
 2. a frame exposed at t_e is *released* at t_e + camera_latency + tracking_latency: the rig waits until the
    tracker has handled it (its /aruco/markers with that stamp, which it publishes right after its joint
    state), then publishes the tracker's joint state on /wrist/joint_states (the tracker's own output is

@@ -17,6 +17,7 @@ import threading
 import time
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 import rclpy
@@ -40,6 +41,16 @@ from wrist_sim.sim_clock import SimClock
 
 JOINT_NAMES = ["wrist_flexion", "wrist_deviation"]
 RECORDED = 2000  # history depth of the streams a recorder keeps (about 15 s of the rig's output)
+
+
+@dataclass
+class Frame:
+    """An exposed camera frame on its way: rendered on the camera worker, published, released."""
+
+    release_step: int
+    stamp: int  # ns, the exposure
+    rendering: Future
+    published: bool = False
 
 
 def _ns(stamp) -> int:
@@ -294,7 +305,7 @@ class SimNode(Node):
     def loop(self) -> None:
         lockstep = self.parameters["lockstep"]
         monitor, rig, schedule = self.monitor, self.rig, self.schedule
-        releases: deque[tuple[int, int, Future]] = deque()  # (release step, stamp ns, image) exposed frames
+        releases: deque[Frame] = deque()  # the exposed frames, oldest first
         commands_expected = rig.emulator.targets_received
         watchdog_ms = self.rig.device_config.watchdog_ms
         margin_ms = 2 * self.timing.step * 1000.0
@@ -304,28 +315,32 @@ class SimNode(Node):
             t_ns = rig.time_ns
             exposed = schedule.exposure_due(k)
             if exposed:
-                # Rendered and published on a worker while the loop goes on (one worker, in order: the noise
-                # stays seeded frame by frame); the tracker may start on it at once.
-                rendering = self.camera.submit(self.expose, rig.camera_pose(), t_ns)
-                releases.append((schedule.release_step(k), t_ns, rendering))
+                # Rendered on a worker while the loop goes on (one worker, in order: the noise stays seeded
+                # frame by frame), published as soon as it is ready and every earlier frame was handled.
+                rendering = self.camera.submit(self.frame, rig.camera_pose(), t_ns)
+                releases.append(Frame(schedule.release_step(k), t_ns, rendering))
             if exposed or schedule.clock_due(k):
                 self.publish_truth(t_ns)
-            while releases and releases[0][0] <= k:
-                _, stamp, rendering = releases.popleft()
-                image = rendering.result()
+            self.publish_ready_frames(releases)
+            while releases and releases[0].release_step <= k:
+                frame = releases.popleft()
+                image = frame.rendering.result()
+                if not frame.published:
+                    self.publish_frame(image)
                 if lockstep:
                     monitor.wait(
                         "tracker",
-                        f"its /aruco/markers for the frame stamped {stamp * 1e-9:.3f} s",
-                        lambda s=stamp: s in self._acknowledged_frames,
+                        f"its /aruco/markers for the frame stamped {frame.stamp * 1e-9:.3f} s",
+                        lambda s=frame.stamp: s in self._acknowledged_frames,
                         resend=lambda i=image: self.publish_frame(i),
                         who=lambda: self._publishers_of("/aruco/markers", "aruco_tracker"),
                     )
-                    self._acknowledged_frames.discard(stamp)
-                tracked = self._tracked.pop(stamp, None)
+                    self._acknowledged_frames.discard(frame.stamp)
+                tracked = self._tracked.pop(frame.stamp, None)
                 if tracked is not None:  # none when the tracker did not find both bodies in the frame
                     self.joint_state_publisher.publish(tracked)
-                    self._latest_joint_state = stamp
+                    self._latest_joint_state = frame.stamp
+                self.publish_ready_frames(releases)
             newest_feedback = self._latest_joint_state  # the tracker published it before acknowledging
             if schedule.clock_due(k):
                 self.publish_clock()
@@ -377,6 +392,19 @@ class SimNode(Node):
             self.clock_state.advance()
             k += 1
 
+    def publish_ready_frames(self, releases: deque[Frame]) -> None:
+        """Publish the rendered frames in order, each only once the one before it was handled: a frame lost
+        on the way (sensor-data QoS) is sent again before any later one, so the tracker sees them in order."""
+        for index, frame in enumerate(releases):
+            if frame.published:
+                continue
+            if index > 0 and releases[index - 1].stamp not in self._acknowledged_frames:
+                return
+            if not frame.rendering.done():
+                return
+            self.publish_frame(frame.rendering.result())
+            frame.published = True
+
     def hold_while_paused(self) -> None:
         if not self._pause_requested:
             return
@@ -389,12 +417,6 @@ class SimNode(Node):
         self.clock_state.restart_pacing()
 
     # -- outputs -------------------------------------------------------------------------------------
-    def expose(self, pose, t_ns: int) -> Image:
-        """Render the camera image of the plant's true pose exposed at t_ns (stamped with it), publish it."""
-        image = self.frame(pose, t_ns)
-        self.publish_frame(image)
-        return image
-
     def frame(self, pose, t_ns: int) -> Image:
         """The camera image of the plant's true pose exposed at t_ns (stamped with it)."""
         fields = array_to_image(self.rig.render(pose), "mono8")
