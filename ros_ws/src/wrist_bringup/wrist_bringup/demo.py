@@ -582,6 +582,16 @@ def run(args) -> int:
     return 0
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM ends the demo like Ctrl-C: the graph's nodes are stopped, not left running."""
+    import signal
+
+    def handler(signum, _frame) -> None:
+        raise KeyboardInterrupt(f"received {signal.Signals(signum).name}")
+
+    signal.signal(signal.SIGTERM, handler)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
     parser.add_argument("--motions", default=",".join(MOTIONS), help="comma-separated motions")
@@ -600,7 +610,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.quick:
         args.motions, args.controllers, args.plants = "flexion", "computed_torque", "nominal"
-    return run(args)
+    _stop_on_sigterm()
+    try:
+        return run(args)
+    except KeyboardInterrupt as stop:
+        print(f"demo: stopped ({stop or 'Ctrl-C'}); the graph's nodes were stopped", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
