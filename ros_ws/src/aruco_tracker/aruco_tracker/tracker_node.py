@@ -397,6 +397,11 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # Stopped mid-callback: rclpy raises from a handle the shutdown already invalidated (seen:
+        # "Unable to convert call argument" in take_message). After a shutdown that is a stop, not a failure.
+        if rclpy.ok():
+            raise
     except (LayoutError, ValueError, OSError) as error:
         # a bad layout file or setting at start-up: say what is wrong and exit non-zero rather than a
         # traceback

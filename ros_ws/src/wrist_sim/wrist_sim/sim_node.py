@@ -517,6 +517,11 @@ def main(args: list[str] | None = None) -> None:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # Stopped mid-callback: rclpy raises from a handle the shutdown already invalidated (seen:
+        # "Unable to convert call argument" in take_message). After a shutdown that is a stop, not a failure.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
