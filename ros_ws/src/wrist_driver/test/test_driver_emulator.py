@@ -167,7 +167,9 @@ def test_a_stepped_device_counts_new_targets_and_applies_them_after_its_latency(
         device_link.hello()
         device_link.set_enable(True)
         device_link.set_targets([400, 400, 400, 400])
-        assert emulator.targets_received == 1 and frames[-1] == 1
+        assert emulator.targets_received == 1
+        # on_frames runs on the emulator's thread after the frames were handled, so after the ACK went out
+        wait_until(lambda: frames and frames[-1] == 1, 2.0, "on_frames after the SET_TARGETS")
         assert emulator.targets.tolist() == [0, 0, 0, 0]  # received, not yet in force
         emulator.step(0.004)
         assert emulator.targets.tolist() == [0, 0, 0, 0]
