@@ -39,6 +39,10 @@ def test_runner_names_an_invalid_graph_file(tmp_path, capsys):
     [
         (["--motions", "twist"], "unknown motion"),
         (["--amplitude-deg", "60"], "--amplitude-deg must be in (0, 50]"),
+        (["--controllers", "lqr"], "unknown controller(s) ['lqr']"),
+        (["--plants", "stiff"], "unknown plant(s) ['stiff']"),
+        (["--profiles", "ramp"], "unknown profile(s) ['ramp']"),
+        (["--real-time-factor", "-1"], "--real-time-factor must be >= 0"),
     ],
 )
 def test_demo_refuses_bad_flags(argv, message, capsys):

@@ -532,6 +532,7 @@ def run(args) -> int:
         print(f"demo: --real-time-factor must be >= 0, got {args.real_time_factor}", file=sys.stderr)
         return 2
     segments = [(m, p) for p in profiles for m in motions]
+    _stop_on_sigterm()  # from here on nodes run: a SIGTERM must stop them too
     workdir = Path(tempfile.mkdtemp(prefix="wrist-demo-"))
     log_path = workdir / "graph.log"
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
@@ -610,7 +611,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.quick:
         args.motions, args.controllers, args.plants = "flexion", "computed_torque", "nominal"
-    _stop_on_sigterm()
     try:
         return run(args)
     except KeyboardInterrupt as stop:
