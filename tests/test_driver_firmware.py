@@ -86,7 +86,9 @@ def test_firmware_watchdog_trip_is_counted_and_recovered_by_the_driver(launch_no
     os.kill(driver.pid, signal.SIGSTOP)
     try:
         # The stimulus is the host's silence itself (the firmware can only be observed through the driver).
-        time.sleep(0.5)
+        # 1.5 s: well past the 200 ms watchdog even when the simulated Mega (simavr) runs several times
+        # slower than real time on a loaded machine (0.5 s missed the trip there).
+        time.sleep(1.5)
     finally:
         os.kill(driver.pid, signal.SIGCONT)
     wait_until(lambda: driver_status(diagnostics, "watchdog_trips") == "1", 20.0, "the trip counted")

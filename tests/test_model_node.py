@@ -119,11 +119,26 @@ def test_run_time_wrist_config_change_to_a_bad_file_is_refused(model_node, ros_n
     assert model_node.alive
 
 
-def _ready_client(ros_node, srv_type, name, qos=None):
+def _ready_client(ros_node, srv_type, name, qos=None, warm_up=None):
+    """A client whose service is offered; with ``warm_up`` (a request), one that has had an answer.
+
+    ``service_is_ready`` says the request reaches the service; a reply is lost while the service has not yet
+    matched the client's reply reader. A first request answered proves the way back.
+    """
     from harness import wait_until
 
     client = ros_node.node.create_client(srv_type, name, **({"qos_profile": qos} if qos else {}))
     wait_until(client.service_is_ready, 20.0, f"service {name}")
+    deadline = time.monotonic() + 30.0
+    while warm_up is not None:
+        future = client.call_async(warm_up)
+        attempt = time.monotonic() + 2.0
+        while not future.done() and time.monotonic() < attempt:
+            time.sleep(0.01)
+        if future.done():
+            break
+        client.remove_pending_request(future)
+        assert time.monotonic() < deadline, f"no answer from {name} within 30 s"
     return client
 
 
@@ -194,10 +209,14 @@ def test_200_concurrent_calls_are_all_answered(model_node, ros_node):
     plan = []  # (client, request, expected success)
     for k in range(20):
         if k % 4 == 3:
-            client = _ready_client(ros_node, ComputeStatics, "/wrist_model/compute_statics")
+            client = _ready_client(
+                ros_node, ComputeStatics, "/wrist_model/compute_statics", warm_up=bad_statics
+            )
             plan += [(client, good_statics if i % 2 else bad_statics, bool(i % 2)) for i in range(10)]
         else:
-            client = _ready_client(ros_node, ComputeDynamics, "/wrist_model/compute_dynamics")
+            client = _ready_client(
+                ros_node, ComputeDynamics, "/wrist_model/compute_dynamics", warm_up=bad_dynamics
+            )
             plan += [(client, good_dynamics if i % 3 else bad_dynamics, bool(i % 3)) for i in range(10)]
     start = time.monotonic()
     futures = [client.call_async(request) for client, request, _ in plan]
