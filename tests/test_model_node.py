@@ -198,9 +198,13 @@ def test_a_huge_payload_is_refused_quickly_and_the_node_keeps_answering(model_no
 
 
 def test_200_concurrent_calls_are_all_answered(model_node, ros_node):
-    """20 clients (rclpy's default QoS each) send 10 requests each at once, 200 in flight at the node:
-    dynamics and statics, good and refused. Every one gets its answer (a result or a reason) in time."""
+    """20 clients send 10 requests each at once, 200 in flight at the node: dynamics and statics, good and
+    refused. Every one gets its answer (a result or a reason) in time. The clients keep 100 samples (rclpy's
+    default 10 is exactly the burst: on a loaded machine a reply beyond it was lost in the client)."""
     from harness import wait_until
+    from rclpy.qos import QoSProfile
+
+    deep = QoSProfile(depth=100)
 
     good_dynamics = _dynamics_request()
     bad_dynamics = _dynamics_request(q=[1e300] * N_DOF)
@@ -210,12 +214,12 @@ def test_200_concurrent_calls_are_all_answered(model_node, ros_node):
     for k in range(20):
         if k % 4 == 3:
             client = _ready_client(
-                ros_node, ComputeStatics, "/wrist_model/compute_statics", warm_up=bad_statics
+                ros_node, ComputeStatics, "/wrist_model/compute_statics", deep, warm_up=bad_statics
             )
             plan += [(client, good_statics if i % 2 else bad_statics, bool(i % 2)) for i in range(10)]
         else:
             client = _ready_client(
-                ros_node, ComputeDynamics, "/wrist_model/compute_dynamics", warm_up=bad_dynamics
+                ros_node, ComputeDynamics, "/wrist_model/compute_dynamics", deep, warm_up=bad_dynamics
             )
             plan += [(client, good_dynamics if i % 3 else bad_dynamics, bool(i % 3)) for i in range(10)]
     start = time.monotonic()
