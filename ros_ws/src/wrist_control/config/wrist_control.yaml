@@ -32,6 +32,11 @@ wrist_controller:
     # motor torque over the spool radius (0.35 N*m / 8 mm = 43.75 N), with a margin.
     min_tension: 2.0
     max_tension: 40.0
+    # Reference governor (governor.py): the desired motion never asks for more than these per joint, so a step
+    # or an infeasible trajectory becomes the fastest motion the rig can follow (a reference within them passes
+    # unchanged; the paper's 50 deg in 2 s peaks at 0.82 rad/s and 1.3 rad/s^2).
+    max_rate: 1.0
+    max_acceleration: 5.0
     # Carry each joint state from its stamp (the camera image's) to the control instant along its measured rate:
     # compensates the camera period and the tracking latency (~50 ms), which otherwise erode the loop's phase.
     predict_feedback: true

@@ -19,6 +19,8 @@ PARAMETERS = {
     "min_tension": 2.0,
     "max_tension": 40.0,
     "feedback_timeout": 0.25,
+    "max_rate": 1.0,
+    "max_acceleration": 5.0,
 }
 
 
@@ -60,11 +62,20 @@ def test_stale_feedback_holds_the_last_command(wrist):
 def test_hold_freezes_the_reference(wrist):
     loop = ControlLoop(wrist, "computed_torque", PARAMETERS)
     loop.set_reference(SampledReference(["wrist_flexion", "wrist_deviation"], [0.0, 1.0], [[0, 0], [0.5, 0]]))
-    loop.update_feedback(0.5, np.zeros(2), np.zeros(2))
+    loop.update_feedback(0.0, np.zeros(2), np.zeros(2))
+    for k in range(51):
+        moving, rate, _ = loop.step(0.01 * k).desired
     loop.hold(True, 0.5)
-    assert loop.step(0.5).desired[0] == pytest.approx(loop.step(0.9).desired[0])
-    loop.hold(False, 0.9)
-    assert loop.step(2.0).desired[0] == pytest.approx([0.5, 0.0])
+    # It stops where a deceleration at max_acceleration (5 rad/s²) can, v²/2A on (0.75 rad/s here), and stays.
+    assert rate == pytest.approx([0.75, 0.0])
+    stops = [loop.step(0.01 * k).desired for k in range(51, 120)]
+    assert stops[-1][0] == pytest.approx(moving + np.array([0.75**2 / 10.0, 0.0]), abs=1e-3)
+    assert stops[-1][1] == pytest.approx([0.0, 0.0]) and stops[-2][0] == pytest.approx(stops[-1][0])
+    assert max(s[0][0] for s in stops) <= stops[-1][0][0] + 1e-9
+    loop.hold(False, 1.2)
+    for k in range(120, 300):
+        loop.step(0.01 * k)
+    assert loop.step(3.0).desired[0] == pytest.approx([0.5, 0.0])
 
 
 def test_reference_joint_order_follows_the_names():

@@ -116,15 +116,16 @@ class ComputedTorqueController:
     def reset(self) -> None:
         self.integral[:] = 0.0
 
-    def step(self, desired: tuple, measured: tuple, dt: float) -> ControlOutput:
+    def step(self, desired: tuple, measured: tuple, dt: float, integrate: bool = True) -> ControlOutput:
         a_d, rate_d, accel_d = (np.asarray(x, dtype=float) for x in desired)
         a, rate = (np.asarray(x, dtype=float) for x in measured)
         shape, model = self.targets.shape, self.targets.model
         q_d, qd_d, qdd_d = shape.coordinates(a_d), shape.coordinates(rate_d), shape.coordinates(accel_d)
         error = a_d - a
-        self.integral = np.clip(
-            self.integral + error * max(dt, 0.0), -self.integral_limit, self.integral_limit
-        )
+        if integrate:
+            self.integral = np.clip(
+                self.integral + error * max(dt, 0.0), -self.integral_limit, self.integral_limit
+            )
         # K_P e + K_I ∫e + K_D ė with per-joint gains, mapped to the coordinates by S.
         feedback = shape.coordinates(self.kp * error + self.ki * self.integral + self.kd * (rate_d - rate))
         dynamics = model.dynamics(q_d, qd_d, self.targets.undriven_tensions)
@@ -170,13 +171,14 @@ class KinematicPIDController:
     def reset(self) -> None:
         self.integral[:] = 0.0
 
-    def step(self, desired: tuple, measured: tuple, dt: float) -> ControlOutput:
+    def step(self, desired: tuple, measured: tuple, dt: float, integrate: bool = True) -> ControlOutput:
         a_d, rate_d, _ = (np.asarray(x, dtype=float) for x in desired)
         a, rate = (np.asarray(x, dtype=float) for x in measured)
         error = a_d - a
-        self.integral = np.clip(
-            self.integral + error * max(dt, 0.0), -self.integral_limit, self.integral_limit
-        )
+        if integrate:
+            self.integral = np.clip(
+                self.integral + error * max(dt, 0.0), -self.integral_limit, self.integral_limit
+            )
         corrected = a_d + self.kp * error + self.ki * self.integral + self.kd * (rate_d - rate)
         q_c = self.targets.shape.coordinates(corrected)
         tensions = np.full(len(self.targets.actuated), self.tension)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controllers import ComputedTorqueController, ControlOutput, KinematicPIDController
+from .governor import ReferenceGovernor
 from .reference import SampledReference
 
 MODES = ("computed_torque", "pid")
@@ -58,6 +59,7 @@ class ControlLoop:
         self.parameters = dict(parameters)
         self.mode = mode
         self.controller = build_controller(model, mode, parameters)
+        self.governor = ReferenceGovernor(parameters["max_rate"], parameters["max_acceleration"])
         self.reference: SampledReference | None = None
         self.held_position: np.ndarray | None = None  # set by hold(True): desired frozen there
         self.initial_position: np.ndarray | None = None  # first measurement: held until a reference arrives
@@ -68,6 +70,8 @@ class ControlLoop:
     def set_mode(self, mode: str) -> None:
         self.controller = build_controller(self.model, mode, self.parameters)
         self.mode = mode
+        self.governor.max_rate = float(self.parameters["max_rate"])
+        self.governor.max_acceleration = float(self.parameters["max_acceleration"])
 
     def set_reference(self, reference: SampledReference) -> None:
         self.reference = reference
@@ -75,9 +79,10 @@ class ControlLoop:
     def hold(self, enable: bool, t: float) -> str:
         """Freeze the desired angles where they are now (``enable``), or follow the reference again."""
         if enable:
-            desired = self._desired(t)
-            self.held_position = desired[0] if desired is not None else None
-            return "holding the current desired angles" if desired is not None else "nothing to hold yet"
+            # Hold where the desired motion can stop (decelerating at the governor's bound), bumpless.
+            state = self.governor.state
+            self.held_position = self.governor.stopping_point() if state is not None else None
+            return "holding the current desired angles" if state is not None else "nothing to hold yet"
         self.held_position = None
         return "following the reference"
 
@@ -85,6 +90,16 @@ class ControlLoop:
         self.feedback = (t, np.asarray(angles, dtype=float), np.asarray(rates, dtype=float))
 
     def _desired(self, t: float):
+        """The governed desired motion at t: the reference (or hold) made feasible (governor.py)."""
+        target = self._target(t)
+        if target is None:
+            return None
+        if self.governor.state is None and self.feedback is not None:
+            # Start from where the wrist is (joint_trajectory_controller starts from the current state).
+            self.governor.reset(self.feedback[1], None, t)
+        return self.governor.step(t, target)
+
+    def _target(self, t: float):
         if self.held_position is not None:
             return self.held_position.copy(), np.zeros(2), np.zeros(2)
         if self.reference is not None:
@@ -112,5 +127,8 @@ class ControlLoop:
         if age > self.parameters["feedback_timeout"]:
             reason = f"joint states are {age:.3f} s old (limit {self.parameters['feedback_timeout']} s)"
             return StepResult("hold", desired, measured, self.last_output, reason)
-        self.last_output = self.controller.step(desired, measured, dt)
+        # Anti-windup: while the governor shapes the motion (a step, an infeasible reference), the error is the
+        # rig catching up with a path it was never asked to hold; integrating it would overshoot the target.
+        integrate = not bool(self.governor.limited.any())
+        self.last_output = self.controller.step(desired, measured, dt, integrate=integrate)
         return StepResult(self.mode, desired, measured, self.last_output, "")

@@ -48,6 +48,20 @@ SPECS = (
     ),
     ParameterSpec("max_tension", "highest commanded tension", minimum=0.1, maximum=200.0, unit="N"),
     ParameterSpec(
+        "max_rate",
+        "governor: fastest desired joint rate (a faster reference is slowed to it)",
+        minimum=0.01,
+        maximum=100.0,
+        unit="rad/s",
+    ),
+    ParameterSpec(
+        "max_acceleration",
+        "governor: largest desired joint acceleration",
+        minimum=0.1,
+        maximum=10000.0,
+        unit="rad/s^2",
+    ),
+    ParameterSpec(
         "predict_feedback", "carry each joint state from its stamp to now along its rate", kind="bool"
     ),
     ParameterSpec(
