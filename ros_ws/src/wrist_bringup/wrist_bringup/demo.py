@@ -53,6 +53,8 @@ from wrist_bringup.graph import load_graph, with_overrides
 from wrist_bringup.graph_runner import child_specs, graph_path
 from wrist_bringup.mcap_record import McapRecorder
 from wrist_bringup.runner import GraphProcesses
+from wrist_control.reference import SampledReference
+from wrist_control.trajectories import JOINT_NAMES
 
 JOINTS = ["wrist_flexion", "wrist_deviation"]
 MOTIONS = ("flexion", "extension", "radial", "ulnar")
@@ -335,8 +337,11 @@ def run_graph(
     problems += recording_gaps(recording, program.segments[0].start, program.end, control_period)
     command_latency = float(sim_parameters["command_latency"])
     runs = []
+    # RMSE against the reference as sent: for a step, the jump itself, not the motion the governor made of it.
+    sent = SampledReference(JOINT_NAMES, program.times, program.positions, program.velocities,
+                            program.accelerations, start_time=program.start)  # fmt: skip
     for segment in program.segments:
-        figures = segment_metrics(recording, segment, command_latency)
+        figures = segment_metrics(recording, segment, command_latency, reference=sent.sample)
         if figures["hold_ticks"]:
             problems.append(
                 f"{segment.motion}/{segment.profile}: tracking lost beyond the feedback timeout for "

@@ -8,6 +8,7 @@ exactly, with no interpolation. Angles are in rad here; the report converts to d
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,16 +47,28 @@ def settling_after(t: np.ndarray, error: np.ndarray, band: float, since: float) 
     return max(0.0, float(t[outside[-1] + 1] - since))
 
 
-def segment_metrics(recording: Recording, segment: Segment, command_latency: float) -> dict:
-    """The figures of one segment over its scored window [start, end] (sim time)."""
+def segment_metrics(
+    recording: Recording, segment: Segment, command_latency: float, reference: Callable | None = None
+) -> dict:
+    """The figures of one segment over its scored window [start, end] (sim time).
+
+    ``reference(t) -> (angles, rates, ...)`` is the reference as sent (the program): RMSE is taken against it.
+    Without it, against the desired motion the controller reported (its governed reference, which for a step
+    is the feasible motion it chose, not the jump).
+    """
     start_ns, end_ns = round(segment.start * NS), round(segment.end * NS)
     # Ticks without a ground truth are left out here; recording_gaps names them (the run is then degraded).
     ticks = sorted(t for t in recording.state if start_ns <= t <= end_ns and t in recording.truth)
     if len(ticks) < 2:
         raise ValueError(f"{segment.motion}/{segment.profile}: no ticks with ground truth in its window")
     t = np.array(ticks, dtype=float) / NS
-    desired = np.array([recording.state[k][1] for k in ticks])
-    desired_rate = np.array([recording.state[k][2] for k in ticks])
+    if reference is not None:
+        samples = [reference(k / NS) for k in ticks]
+        desired = np.array([sample[0] for sample in samples])
+        desired_rate = np.array([sample[1] for sample in samples])
+    else:
+        desired = np.array([recording.state[k][1] for k in ticks])
+        desired_rate = np.array([recording.state[k][2] for k in ticks])
     true = np.array([recording.truth[k][0] for k in ticks])
     true_rate = np.array([recording.truth[k][1] for k in ticks])
     target = np.asarray(segment.target)
