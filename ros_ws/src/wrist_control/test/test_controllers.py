@@ -83,3 +83,36 @@ def test_refuses_negative_gains(wrist):
 def test_refuses_bad_tendon_indices(wrist):
     with pytest.raises(ValueError, match="actuated tendon indices"):
         KinematicPIDController(wrist, [0, 9], kp=1, ki=0, kd=0, tension=1, max_tension=2, integral_limit=1)
+
+
+@pytest.mark.parametrize("mode", ["computed_torque", "pid"])
+def test_target_rates_are_the_derivative_of_the_targets_along_a_followed_motion(mode):
+    """The velocity feedforward: on a motion followed exactly, the rates the law reports match the change of
+    its targets from tick to tick (so the motors, moved along them, arrive where the next command puts them)."""
+    from wrist_control.loop import ControlLoop
+    from wrist_control.parameters import load_defaults
+    from wrist_control.settings import SPECS, default_params_path
+    from wrist_control.trajectories import Trajectory
+
+    parameters = load_defaults(default_params_path(), "wrist_controller", SPECS)
+    loop = ControlLoop(WristModel.from_yaml(), mode, parameters)
+    trajectory = Trajectory(np.array([[0.0, 0.0], [0.8, -0.3]]), np.array([2.0]))
+    loop.set_reference(trajectory)
+    outputs = []
+    for k in range(200):
+        angles, rates, _ = trajectory.sample(0.01 * k)
+        loop.update_feedback(0.01 * k, angles, rates)
+        outputs.append(loop.step(0.01 * k).output)
+    lengths = np.array([o.lengths for o in outputs])
+    tensions = np.array([o.tensions for o in outputs])
+    length_rates = np.array([o.length_rates for o in outputs])
+    tension_rates = np.array([o.tension_rates for o in outputs])
+    middle = slice(10, 190)
+    observed = np.gradient(lengths, 0.01, axis=0)[middle]
+    assert np.abs(length_rates).max() > 0.01  # m/s: the motion really moves the tendons
+    assert np.abs(length_rates[middle] - observed).max() < 0.03 * np.abs(observed).max()
+    observed_tension = np.gradient(tensions, 0.01, axis=0)[middle]
+    if mode == "pid":
+        assert np.all(tension_rates == 0.0)
+    else:
+        assert np.abs(tension_rates[middle] - observed_tension).max() < 0.05 * np.abs(observed_tension).max()

@@ -138,6 +138,8 @@ class ControllerNode(Node):
                 names=self.tendon_names,
                 tensions=result.output.tensions.tolist(),
                 lengths=result.output.lengths.tolist(),
+                length_rates=result.output.length_rates.tolist(),
+                tension_rates=result.output.tension_rates.tolist(),
             )
             command.header.stamp = stamp
             command.header.frame_id = "wrist_base"

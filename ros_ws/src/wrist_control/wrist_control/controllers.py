@@ -19,6 +19,10 @@ The lengths are taken at the shape the wrist settles into under T: the modes tha
 The stepper driver turns (l, T) into a spool angle, so a length that ignored the compression would leave the
 tendons slack or overtight.
 
+Both also give the rates of their targets along the desired motion (the feedback held), by a central
+difference of the same law at the desired state carried ±1 ms along itself: the velocity feedforward the
+driver streams so that the motors move between commands (joint_trajectory_controller's convention).
+
 Kinematic PID (the paper's Fig. 9): the angle error corrects the reference, a kinematic model turns the
 corrected angles into tendon lengths, and the tendons are held at the pretension:
 
@@ -42,6 +46,20 @@ class ControlOutput:
     lengths: np.ndarray  # m, per actuated tendon
     generalized_force: np.ndarray  # τ of the model's coordinates (zeros for the kinematic controller)
     saturated: np.ndarray  # bool per actuated tendon
+    # d/dt of tensions (N/s) and lengths (m/s) along the desired motion, the feedback held: the velocity
+    # feedforward that lets the motors move between commands instead of stopping at each one.
+    tension_rates: np.ndarray | None = None
+    length_rates: np.ndarray | None = None
+
+
+# Half-width (s) of the central difference that gives the targets' rates along the desired motion.
+RATE_STEP = 1e-3
+
+
+def along(desired: tuple, dt: float) -> tuple:
+    """The desired motion carried dt along itself (second order in the angles, first in the rates)."""
+    angles, rates, accelerations = desired
+    return angles + dt * rates + 0.5 * dt * dt * accelerations, rates + dt * accelerations, accelerations
 
 
 def _gains(values, name: str) -> np.ndarray:
@@ -117,17 +135,33 @@ class ComputedTorqueController:
         self.integral[:] = 0.0
 
     def step(self, desired: tuple, measured: tuple, dt: float, integrate: bool = True) -> ControlOutput:
-        a_d, rate_d, accel_d = (np.asarray(x, dtype=float) for x in desired)
+        desired = tuple(np.asarray(x, dtype=float) for x in desired)
+        a_d, rate_d, _ = desired
         a, rate = (np.asarray(x, dtype=float) for x in measured)
-        shape, model = self.targets.shape, self.targets.model
-        q_d, qd_d, qdd_d = shape.coordinates(a_d), shape.coordinates(rate_d), shape.coordinates(accel_d)
         error = a_d - a
         if integrate:
             self.integral = np.clip(
                 self.integral + error * max(dt, 0.0), -self.integral_limit, self.integral_limit
             )
         # K_P e + K_I ∫e + K_D ė with per-joint gains, mapped to the coordinates by S.
-        feedback = shape.coordinates(self.kp * error + self.ki * self.integral + self.kd * (rate_d - rate))
+        feedback = self.targets.shape.coordinates(
+            self.kp * error + self.ki * self.integral + self.kd * (rate_d - rate)
+        )
+        tensions, lengths, tau, saturated = self._targets(desired, feedback)
+        later, earlier = (self._targets(along(desired, d), feedback) for d in (RATE_STEP, -RATE_STEP))
+        return ControlOutput(
+            tensions,
+            lengths,
+            tau,
+            saturated,
+            tension_rates=(later[0] - earlier[0]) / (2.0 * RATE_STEP),
+            length_rates=(later[1] - earlier[1]) / (2.0 * RATE_STEP),
+        )
+
+    def _targets(self, desired: tuple, feedback: np.ndarray):
+        """Eq. 20 at the desired state with the feedback ``feedback``: tensions, lengths, τ, saturation."""
+        shape, model = self.targets.shape, self.targets.model
+        q_d, qd_d, qdd_d = (shape.coordinates(x) for x in desired)
         dynamics = model.dynamics(q_d, qd_d, self.targets.undriven_tensions)
         # The undriven tendons' pull is known: take it off what the driven ones must produce.
         passive = dynamics.B @ self.targets.undriven_tensions
@@ -143,7 +177,7 @@ class ComputedTorqueController:
         )
         unbalanced = dynamics.B[:, self.targets.actuated] @ allocation.tensions - tau
         lengths = self.targets.lengths(q_d, unbalanced)
-        return ControlOutput(allocation.tensions, lengths, tau, allocation.saturated)
+        return allocation.tensions, lengths, tau, allocation.saturated
 
 
 class KinematicPIDController:
@@ -179,8 +213,22 @@ class KinematicPIDController:
             self.integral = np.clip(
                 self.integral + error * max(dt, 0.0), -self.integral_limit, self.integral_limit
             )
-        corrected = a_d + self.kp * error + self.ki * self.integral + self.kd * (rate_d - rate)
-        q_c = self.targets.shape.coordinates(corrected)
+        correction = self.kp * error + self.ki * self.integral + self.kd * (rate_d - rate)
         tensions = np.full(len(self.targets.actuated), self.tension)
-        lengths = self.targets.lengths(q_c, self.targets.unbalanced_force(q_c, tensions))
-        return ControlOutput(tensions, lengths, np.zeros(len(q_c)), np.zeros(len(tensions), bool))
+        lengths = self._lengths(a_d + correction, tensions)
+        # Along the desired motion, the correction held (the tensions are constant).
+        later, earlier = (
+            self._lengths(a_d + d * rate_d + correction, tensions) for d in (RATE_STEP, -RATE_STEP)
+        )
+        return ControlOutput(
+            tensions,
+            lengths,
+            np.zeros(self.targets.model.n_dof),
+            np.zeros(len(tensions), bool),
+            tension_rates=np.zeros(len(tensions)),
+            length_rates=(later - earlier) / (2.0 * RATE_STEP),
+        )
+
+    def _lengths(self, corrected: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+        q_c = self.targets.shape.coordinates(corrected)
+        return self.targets.lengths(q_c, self.targets.unbalanced_force(q_c, tensions))
