@@ -37,6 +37,10 @@ wrist_controller:
     # unchanged; the paper's 50 deg in 2 s peaks at 0.82 rad/s and 1.3 rad/s^2).
     max_rate: 1.0
     max_acceleration: 5.0
+    # Online adaptation (adaptation.py, computed torque only): the springs' rate and the payload estimated
+    # from the force balance wherever the wrist holds still, fed to the law's model; forgetting time (s).
+    adaptation: true
+    adaptation_memory: 30.0
     # Carry each joint state from its stamp (the camera image's) to the control instant along its measured rate:
     # compensates the camera period and the tracking latency (~50 ms), which otherwise erode the loop's phase.
     predict_feedback: true

@@ -21,6 +21,8 @@ PARAMETERS = {
     "feedback_timeout": 0.25,
     "max_rate": 1.0,
     "max_acceleration": 5.0,
+    "adaptation": False,
+    "adaptation_memory": 30.0,
 }
 
 

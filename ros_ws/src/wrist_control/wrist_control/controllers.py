@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .adaptation import ModelAdaptation
 from .allocation import TensionAllocator
 from .shape import ShapeMap
 
@@ -121,6 +122,7 @@ class ComputedTorqueController:
         max_tension: float,
         ki=0.0,
         integral_limit: float = 0.1,
+        adaptation_memory: float | None = None,
     ) -> None:
         self.targets = _TendonTargets(model, actuated, min_tension, max_tension)
         self.kp, self.ki, self.kd = _gains(kp, "kp"), _gains(ki, "ki"), _gains(kd, "kd")
@@ -130,9 +132,17 @@ class ComputedTorqueController:
         self.integral = np.zeros(2)
         # A K⁻¹: the static tip-angle error per unit residual force, what the allocation should minimise.
         self.angle_weight = np.linalg.solve(self.targets.stiffness.T, self.targets.shape.angle_jacobian.T).T
+        # Online estimate of the rig's spring rate and payload (adaptation.py); None: the nominal model.
+        self.adaptation = None
+        if adaptation_memory is not None:
+            loaded = type(model)(model.config)
+            loaded.set_payload(model.payload_mass + 1.0)
+            self.adaptation = ModelAdaptation(model, loaded, self.angle_weight, memory=adaptation_memory)
 
     def reset(self) -> None:
         self.integral[:] = 0.0
+        if self.adaptation is not None:
+            self.adaptation.reset()
 
     def step(self, desired: tuple, measured: tuple, dt: float, integrate: bool = True) -> ControlOutput:
         desired = tuple(np.asarray(x, dtype=float) for x in desired)
@@ -148,7 +158,9 @@ class ComputedTorqueController:
             self.kp * error + self.ki * self.integral + self.kd * (rate_d - rate)
         )
         tensions, lengths, tau, saturated = self._targets(desired, feedback)
-        later, earlier = (self._targets(along(desired, d), feedback) for d in (RATE_STEP, -RATE_STEP))
+        if integrate and self.adaptation is not None and self._holding(desired, error, rate):
+            self._adapt(desired[0], tau, dt)
+        later, earlier = (self._targets(along(desired, d), feedback)[:4] for d in (RATE_STEP, -RATE_STEP))
         return ControlOutput(
             tensions,
             lengths,
@@ -158,26 +170,60 @@ class ComputedTorqueController:
             length_rates=(later[1] - earlier[1]) / (2.0 * RATE_STEP),
         )
 
+    def _dynamics(self, q: np.ndarray, qd: np.ndarray):
+        """(M, C + D, K, F, B) of the law's model: the nominal one, or the adapted one."""
+        if self.adaptation is not None:
+            return self.adaptation.dynamics(q, qd, self.targets.undriven_tensions)[:5]
+        d = self.targets.model.dynamics(q, qd, self.targets.undriven_tensions)
+        return d.M, d.C + d.D, d.K, d.F, d.B
+
     def _targets(self, desired: tuple, feedback: np.ndarray):
         """Eq. 20 at the desired state with the feedback ``feedback``: tensions, lengths, τ, saturation."""
-        shape, model = self.targets.shape, self.targets.model
-        q_d, qd_d, qdd_d = (shape.coordinates(x) for x in desired)
-        dynamics = model.dynamics(q_d, qd_d, self.targets.undriven_tensions)
+        q_d, qd_d, qdd_d = (self.targets.shape.coordinates(x) for x in desired)
+        mass, damping, stiffness, force, tendon_map = self._dynamics(q_d, qd_d)
         # The undriven tendons' pull is known: take it off what the driven ones must produce.
-        passive = dynamics.B @ self.targets.undriven_tensions
-        tau = (
-            dynamics.M @ (qdd_d + feedback)
-            + (dynamics.C + dynamics.D) @ qd_d
-            + dynamics.K @ q_d
-            - dynamics.F
-            - passive
-        )
-        allocation = self.targets.allocator.allocate(
-            dynamics.B[:, self.targets.actuated], tau, residual_weight=self.angle_weight
-        )
-        unbalanced = dynamics.B[:, self.targets.actuated] @ allocation.tensions - tau
-        lengths = self.targets.lengths(q_d, unbalanced)
+        passive = tendon_map @ self.targets.undriven_tensions
+        tau = mass @ (qdd_d + feedback) + damping @ qd_d + stiffness @ q_d - force - passive
+        driven = tendon_map[:, self.targets.actuated]
+        allocation = self.targets.allocator.allocate(driven, tau, residual_weight=self.angle_weight)
+        unbalanced = driven @ allocation.tensions - tau
+        # The settled shape deflects by K̂⁻¹ f = K₀⁻¹ f / κ̂ (the springs' rate estimate).
+        scale = 1.0 if self.adaptation is None else float(self.adaptation.theta[0])
+        lengths = self.targets.lengths(q_d, unbalanced / scale)
         return allocation.tensions, lengths, tau, allocation.saturated
+
+    # Quasi-static: no motion asked (rad/s, rad/s²), a small error (rad) and a still wrist (rad/s).
+    HOLD_RATE, HOLD_ACCELERATION, HOLD_ERROR, HOLD_MEASURED_RATE = 1e-3, 1e-2, np.deg2rad(2.0), 0.05
+
+    def _holding(self, desired: tuple, error: np.ndarray, rate: np.ndarray) -> bool:
+        return bool(
+            np.all(np.abs(desired[1]) < self.HOLD_RATE)
+            and np.all(np.abs(desired[2]) < self.HOLD_ACCELERATION)
+            and np.all(np.abs(error) < self.HOLD_ERROR)
+            and np.all(np.abs(rate) < self.HOLD_MEASURED_RATE)
+        )
+
+    def _adapt(self, angles: np.ndarray, applied: np.ndarray, dt: float) -> None:
+        """Feed one quasi-static tick to the estimate; move what it now explains out of the integral."""
+        q_d = self.targets.shape.coordinates(angles)
+        adaptation = self.adaptation
+        mass, _, _, _, tendon_map, spring_force, weight, nominal_force = adaptation.dynamics(
+            q_d, np.zeros_like(q_d), self.targets.undriven_tensions
+        )
+        # τ is the driven tendons' share; the rig's balance is against the undriven ones' pull as well.
+        applied = applied + tendon_map @ self.targets.undriven_tensions
+        change = adaptation.update(applied, spring_force, weight, nominal_force, dt)
+        if not np.any(change) or not np.all(self.ki > 0.0):
+            return
+        # Bumpless: the feedforward grew by [K₀ q, −G] Δθ; the integral's share of M̂ S u shrinks by as much
+        # (seen through the angle weight W, where the two compare).
+        feedforward = self.angle_weight @ (np.column_stack([spring_force, -weight]) @ change)
+        integral_map = self.angle_weight @ mass @ self.targets.shape.matrix
+        self.integral = np.clip(
+            self.integral - np.linalg.solve(integral_map, feedforward) / self.ki,
+            -self.integral_limit,
+            self.integral_limit,
+        )
 
 
 class KinematicPIDController:

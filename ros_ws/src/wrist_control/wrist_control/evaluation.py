@@ -66,8 +66,20 @@ def driver_mapping(model, plant_parameters):
     )
 
 
-def simulate(model, mode: str, parameters: dict, target: np.ndarray, scenario: Scenario = Scenario()) -> Run:
-    """Close the loop of ``mode`` ('computed_torque' or 'pid') on the plant; ``model`` is the controller's."""
+def simulate(
+    model,
+    mode: str,
+    parameters: dict,
+    target: np.ndarray,
+    scenario: Scenario = Scenario(),
+    reference=None,
+    duration: float | None = None,
+) -> Run:
+    """Close the loop of ``mode`` ('computed_torque' or 'pid') on the plant; ``model`` is the controller's.
+
+    ``reference`` (anything with ``sample(t)``, e.g. a whole program of motions) and ``duration`` (s) replace
+    the scenario's single motion to ``target``; the metrics are then taken against ``target`` over the run.
+    """
     from wrist_model.plant import PlantParameters, WristPlant, scale_config
     from wrist_model.wrist import WristModel
 
@@ -79,7 +91,9 @@ def simulate(model, mode: str, parameters: dict, target: np.ndarray, scenario: S
         plant_model.set_payload(scenario.payload_mass)
     mapping = driver_mapping(model, PlantParameters.from_wrist(model))
     loop = ControlLoop(model, mode, parameters)
-    if scenario.profile == "step":
+    if reference is not None:
+        loop.set_reference(reference)
+    elif scenario.profile == "step":
         loop.set_reference(SampledReference(JOINT_NAMES, [0.0, 1e-6], [np.zeros(2), target]))
     elif scenario.profile == "trajectory":
         loop.set_reference(Trajectory(np.array([np.zeros(2), target]), np.array([scenario.motion_duration])))
@@ -94,7 +108,7 @@ def simulate(model, mode: str, parameters: dict, target: np.ndarray, scenario: S
     motor_targets = np.zeros(4)
     driven = list(model.motor_tendons)
     rows = []
-    n_steps = round((scenario.motion_duration + scenario.hold) / dt)
+    n_steps = round((duration or scenario.motion_duration + scenario.hold) / dt)
     for k in range(n_steps + 1):
         angles, rates = np.array(plant.angles()), np.array(plant.angle_rates())
         history.append((plant.t, angles, rates))

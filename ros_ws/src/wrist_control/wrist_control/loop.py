@@ -38,6 +38,7 @@ def build_controller(model, mode: str, parameters: dict):
             min_tension=parameters["min_tension"],
             max_tension=parameters["max_tension"],
             integral_limit=parameters["integral_limit"],
+            adaptation_memory=parameters["adaptation_memory"] if parameters["adaptation"] else None,
         )
     if mode == "pid":
         return KinematicPIDController(

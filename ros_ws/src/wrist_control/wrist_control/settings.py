@@ -62,6 +62,16 @@ SPECS = (
         unit="rad/s^2",
     ),
     ParameterSpec(
+        "adaptation", "estimate the rig's spring rate and payload online (computed torque)", kind="bool"
+    ),
+    ParameterSpec(
+        "adaptation_memory",
+        "forgetting time of the adaptation's recursive least squares",
+        minimum=0.1,
+        maximum=1e6,
+        unit="s",
+    ),
+    ParameterSpec(
         "predict_feedback", "carry each joint state from its stamp to now along its rate", kind="bool"
     ),
     ParameterSpec(
