@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ArucoMarkers.msg"
   "msg/TendonCommand.msg"
   "msg/ControllerState.msg"
+  "msg/ModelEstimate.msg"
   "srv/ComputeDynamics.srv"
   "srv/ComputeStatics.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs

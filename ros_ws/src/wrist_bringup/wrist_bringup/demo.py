@@ -44,6 +44,7 @@ from wrist_bringup.demo_figures import write_figures
 from wrist_bringup.demo_metrics import (
     NS,
     Recording,
+    adaptation_summary,
     health_problems,
     recording_gaps,
     segment_metrics,
@@ -64,6 +65,7 @@ PLANTS = {
     "nominal": [],
     "mismatch": ["wrist_sim.spring_rate_factor=0.8", "wrist_sim.payload_mass=0.5"],
 }
+PLANT_TRUTH = {"nominal": (1.0, 0.0), "mismatch": (0.8, 0.5)}  # (spring rate scale, payload kg) of each plant
 PAPER_TABLE_II = {  # settling time dc (s), SSE dc (deg), settling kc (s), SSE kc (deg)
     "ulnar": (3.18, 0.014, 5.74, 1.210),
     "radial": (3.41, 0.015, 5.33, 1.300),
@@ -93,7 +95,7 @@ class DemoProbe:
         from std_srvs.srv import SetBool
         from trajectory_msgs.msg import JointTrajectory
 
-        from wrist_interfaces.msg import ArucoMarkers, ControllerState, TendonCommand
+        from wrist_interfaces.msg import ArucoMarkers, ControllerState, ModelEstimate, TendonCommand
 
         self.serialize = serialize_message
         self.mcap = McapRecorder(mcap_path)
@@ -116,6 +118,7 @@ class DemoProbe:
         node.create_subscription(TendonCommand, "/wrist/tendon_command", self._on_command, deep)
         node.create_subscription(JointState, "/sim/tendons", self._on_tendons, deep)
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
+        node.create_subscription(ModelEstimate, "/wrist_controller/model_estimate", self._on_estimate, deep)
         for topic, msg_type, qos in (
             ("/aruco/markers", ArucoMarkers, deep),
             ("/wrist/motor_state", JointState, deep),
@@ -194,6 +197,21 @@ class DemoProbe:
         with self.lock:
             self.recording.tendons[stamp] = (tuple(message.effort), tuple(message.position))
         self._record("/sim/tendons", message)
+
+    def _on_estimate(self, message) -> None:
+        if message.active:
+            stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
+            std = np.sqrt(np.maximum(np.diag(np.reshape(message.covariance, (2, 2))), 0.0))
+            row = (
+                message.spring_rate_scale,
+                message.payload_mass,
+                float(std[0]),
+                float(std[1]),
+                message.samples,
+            )
+            with self.lock:
+                self.recording.estimates[stamp] = row
+        self._record("/wrist_controller/model_estimate", message)
 
     def _on_diagnostics(self, message) -> None:
         with self.lock:
@@ -341,7 +359,7 @@ def run_graph(
     sent = SampledReference(JOINT_NAMES, program.times, program.positions, program.velocities,
                             program.accelerations, start_time=program.start)  # fmt: skip
     for segment in program.segments:
-        figures = segment_metrics(recording, segment, command_latency, reference=sent.sample)
+        figures = segment_metrics(recording, segment, command_latency, reference=_jumps_at_rest(sent))
         if figures["hold_ticks"]:
             problems.append(
                 f"{segment.motion}/{segment.profile}: tracking lost beyond the feedback timeout for "
@@ -361,8 +379,22 @@ def run_graph(
         "real_time_factor": (program.end - paused_at) / run_wall,
         "problems": problems,
         "segments": [asdict(s) for s in program.segments],
+        "adaptation": adaptation_summary(recording, PLANT_TRUTH[plant], program.segments[0].start),
     }
     return runs, info, recording
+
+
+def _jumps_at_rest(reference: SampledReference):
+    """``reference.sample`` but for a step's 1 µs jump, where a rate (~1e6 rad/s) means nothing: 0 there."""
+
+    def sample(t: float):
+        angles, rates, accelerations = reference.sample(t)
+        i = int(np.searchsorted(reference.times, t - reference.start_time, side="right")) - 1
+        if 0 <= i < len(reference.times) - 1 and reference.times[i + 1] - reference.times[i] < 1e-3:
+            rates = np.zeros_like(rates)
+        return angles, rates, accelerations
+
+    return sample
 
 
 def sim_defaults() -> dict:
@@ -483,6 +515,27 @@ def write_report(directory: Path, summary: dict, infos: list[dict], recordings: 
         "its controller; the motors' speed limit bounds every step response. The mismatch plant has springs 20 % "
         "softer than the controller's model and a 0.5 kg payload the controller does not know of.",
     ]
+    adapted = [info for info in infos if info.get("adaptation")]
+    if adapted:
+        lines += ["", "## Adaptation: the controller's estimate of the rig", "",
+                  "The computed-torque law estimates the springs' rate (as a fraction of its model's) and the payload "
+                  "online, wherever the wrist holds still (wrist_control adaptation.py). At a single amplitude the two "
+                  "pull the same way: the motions here (all to 50°) determine the combination the feedforward needs "
+                  "there, κ − 0.518 m (the effective stiffness at 50°), and the two only as far as the nonlinearity of "
+                  "gravity separates them (± is the estimate's own standard deviation).", "",
+                  "| controller | plant | spring rate scale (truth) | payload kg (truth) | effective at 50° (truth) "
+                  "| within 5 % after (s) | samples |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+        for info in adapted:
+            a = info["adaptation"]
+            converged = "—" if a["converged_after_s"] is None else f"{a['converged_after_s']:.1f}"
+            scale = f"{a['spring_rate_scale']:.3f} ± {a['spring_rate_scale_std']:.3f}"
+            scale += f" ({a['truth_spring_rate_scale']:g})"
+            payload = f"{a['payload_kg']:.3f} ± {a['payload_kg_std']:.3f} ({a['truth_payload_kg']:g})"
+            effective = (
+                f"{a['effective_stiffness_at_50deg']:.3f} ({a['truth_effective_stiffness_at_50deg']:.3f})"
+            )
+            lines.append(f"| {info['controller']} | {info['plant']} | {scale} | {payload} | {effective} "
+                         f"| {converged} | {a['samples']} |")  # fmt: skip
     lines += ["", "## Graph runs", "", "| controller | plant | sim s | wall s | real-time factor | problems |",
               "|---|---|---|---|---|---|"]  # fmt: skip
     for info in infos:

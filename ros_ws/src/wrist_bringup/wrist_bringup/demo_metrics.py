@@ -30,6 +30,8 @@ class Recording:
     measured: dict[int, tuple] = field(default_factory=dict)  # image stamp ns -> (angles(2), rates(2))
     commands: dict[int, tuple] = field(default_factory=dict)  # t_ns -> (tensions, lengths)
     tendons: dict[int, tuple] = field(default_factory=dict)  # t_ns -> (true tensions, reeled-in lengths)
+    # t_ns -> (spring rate scale, payload kg, their standard deviations (2), samples): the law's adaptation
+    estimates: dict[int, tuple] = field(default_factory=dict)
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -154,3 +156,42 @@ def health_problems(diagnostics: dict[str, dict[str, str]], exit_codes: dict[str
         if code not in (0, None):
             problems.append(f"{name}: exited with code {code}")
     return problems
+
+
+def adaptation_summary(recording: Recording, truth: tuple[float, float], start: float) -> dict | None:
+    """The adaptation's final estimate against the plant's truth (spring rate scale, payload kg), and when
+    (s of sim time after ``start``) the estimate's force at 50° first came within 5 % of the truth's for good.
+
+    None when the controller published no active estimate (kinematic PID, or adaptation off).
+    """
+    if not recording.estimates:
+        return None
+    stamps = sorted(recording.estimates)
+    final = recording.estimates[stamps[-1]]
+
+    # At ±50° of bend, what the feedforward needs is κ − 0.518 m (the weight's share there, per kg, seen
+    # through the angle weight, wrist_control.adaptation): the combination the motions determine.
+    def effective(scale: float, payload: float) -> float:
+        return scale - WEIGHT_AT_50_DEG * payload
+
+    target = effective(*truth)
+    within = [abs(effective(*recording.estimates[k][:2]) - target) <= 0.05 * abs(target) for k in stamps]
+    converged = None
+    if within[-1]:
+        first_bad = max((i for i, ok in enumerate(within) if not ok), default=-1)
+        converged = stamps[first_bad + 1] / NS - start
+    return {
+        "spring_rate_scale": final[0],
+        "spring_rate_scale_std": final[2],
+        "payload_kg": final[1],
+        "payload_kg_std": final[3],
+        "samples": final[4],
+        "truth_spring_rate_scale": truth[0],
+        "truth_payload_kg": truth[1],
+        "effective_stiffness_at_50deg": effective(final[0], final[1]),
+        "truth_effective_stiffness_at_50deg": target,
+        "converged_after_s": converged,
+    }
+
+
+WEIGHT_AT_50_DEG = 0.518  # rad per kg over rad: W G / (W K₀ q) at 50° of bend (the model's, see above)

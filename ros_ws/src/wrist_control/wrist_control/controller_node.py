@@ -18,7 +18,7 @@ from wrist_control.reference import ReferenceError, SampledReference
 from wrist_control.ros_parameters import declare, package_defaults
 from wrist_control.settings import SPECS
 from wrist_control.trajectories import JOINT_NAMES
-from wrist_interfaces.msg import ControllerState, TendonCommand
+from wrist_interfaces.msg import ControllerState, ModelEstimate, TendonCommand
 
 
 class ControllerNode(Node):
@@ -44,11 +44,13 @@ class ControllerNode(Node):
         self.command_publisher = self.create_publisher(TendonCommand, "/wrist/tendon_command", 1000)
         self.state_publisher = self.create_publisher(ControllerState, "/wrist/controller_state", 1000)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.estimate_publisher = self.create_publisher(ModelEstimate, "~/model_estimate", 10)
         self.create_subscription(JointState, "/wrist/joint_states", self.on_joint_state, 10)
         self.create_subscription(JointTrajectory, "/wrist/reference", self.on_reference, 10)
         self.create_service(SetBool, "~/hold", self.on_hold)
         self.create_timer(1.0 / self.parameters["rate"], self.on_control_timer)
         self.create_timer(1.0, self.publish_diagnostics)
+        self.create_timer(0.1, self.publish_estimate)
         clock = "sim time (/clock)" if self.get_parameter("use_sim_time").value else "the wall clock"
         self.get_logger().info(
             f"{self.loop.mode} at {self.parameters['rate']:g} Hz on {clock}; waiting for /wrist/joint_states "
@@ -168,6 +170,22 @@ class ControllerNode(Node):
             state.tensions = result.output.tensions.tolist()
         self.state_publisher.publish(state)
 
+    def adaptation(self):
+        return getattr(self.loop.controller, "adaptation", None)
+
+    def publish_estimate(self) -> None:
+        adaptation = self.adaptation()
+        message = ModelEstimate(spring_rate_scale=1.0, payload_mass=0.0, active=adaptation is not None)
+        if adaptation is not None:
+            estimate = adaptation.estimate
+            message.spring_rate_scale = estimate.spring_rate_scale
+            message.payload_mass = estimate.payload_mass
+            message.covariance = estimate.covariance.reshape(-1).tolist()
+            message.samples = estimate.samples
+        message.header.stamp = self.get_clock().now().to_msg()
+        message.header.frame_id = "wrist_base"
+        self.estimate_publisher.publish(message)
+
     def publish_diagnostics(self) -> None:
         result = self.last_result
         mode = result.mode if result is not None else "disabled"
@@ -181,6 +199,15 @@ class ControllerNode(Node):
                 KeyValue(key="angle_error_deg", value=f"{math.degrees(float(np.linalg.norm(error))):.4f}")
             )
             values.append(KeyValue(key="saturated_tendons", value=str(int(result.output.saturated.sum()))))
+        adaptation = self.adaptation()
+        if adaptation is not None:
+            estimate = adaptation.estimate
+            std = np.sqrt(np.diag(estimate.covariance))
+            values += [
+                KeyValue(key="spring_rate_scale", value=f"{estimate.spring_rate_scale:.4f} ± {std[0]:.4f}"),
+                KeyValue(key="payload_kg", value=f"{estimate.payload_mass:.4f} ± {std[1]:.4f}"),
+                KeyValue(key="adaptation_samples", value=str(estimate.samples)),
+            ]
         if self.last_problem:
             values.append(KeyValue(key="last_refusal", value=self.last_problem))
         status = DiagnosticStatus(

@@ -69,7 +69,12 @@ class ControlLoop:
         self.last_time: float | None = None
 
     def set_mode(self, mode: str) -> None:
+        learned = getattr(self.controller, "adaptation", None)
         self.controller = build_controller(self.model, mode, self.parameters)
+        adaptation = getattr(self.controller, "adaptation", None)
+        if learned is not None and adaptation is not None:  # new gains or bounds: keep what was learned
+            adaptation.theta, adaptation.covariance = learned.theta.copy(), learned.covariance.copy()
+            adaptation.samples = learned.samples
         self.mode = mode
         self.governor.max_rate = float(self.parameters["max_rate"])
         self.governor.max_acceleration = float(self.parameters["max_acceleration"])
