@@ -19,6 +19,7 @@ from wrist_driver.messages import (
     encode_enable,
     encode_hello,
     encode_limits,
+    encode_motion,
     encode_targets,
 )
 
@@ -46,7 +47,7 @@ def statuses(run) -> list[Status]:
 
 def test_avr_build_answers_the_shared_handshake_vectors_byte_for_byte(tmp_path):
     # Each vector session starts from a freshly booted device: one simulated run per session.
-    for name in ("handshake", "before_handshake"):
+    for name in ("handshake", "before_handshake", "motion_refusals"):
         exchanges = session_exchanges(name)
         run = run_avr([(10.0 + 10.0 * i, sent) for i, (sent, _) in enumerate(exchanges)], 20, tmp_path)
         assert b"".join(data for _, data in run.frames) == b"".join(reply for _, reply in exchanges)
@@ -81,6 +82,38 @@ def test_avr_build_moves_four_motors_to_their_targets(tmp_path):
     assert list(last.positions) == targets
     assert last.velocities == (0, 0, 0, 0)
     assert last.enabled
+
+
+def test_avr_build_moves_its_motors_along_a_streamed_motion_and_holds_after_the_lead(tmp_path):
+    velocities = [2_000_000, -1_500_000, 700_000, -300_000]  # millisteps/s: whole steps per 10 ms
+    script = [
+        (10.0, encode_frame(MsgType.HELLO, 1, encode_hello())),
+        (20.0, encode_frame(MsgType.SET_LIMITS, 2, encode_limits([5000] * 4, [200_000] * 4))),
+        (30.0, encode_frame(MsgType.SET_ENABLE, 3, encode_enable(True))),
+    ]
+    commands = 30
+    for k in range(commands):  # every 10 ms, each where the previous one's target has got to
+        targets = [v * 10 * k // 1_000_000 for v in velocities]
+        script.append(
+            (40.0 + 10.0 * k, encode_frame(MsgType.SET_MOTION, 4 + k, encode_motion(targets, velocities)))
+        )
+        if k % 4 == 3:
+            script.append((45.0 + 10.0 * k, encode_frame(MsgType.GET_STATUS, 100 + k)))
+    end = 40.0 + 10.0 * commands
+    script += [(end + 100.0 * i, encode_frame(MsgType.HEARTBEAT, 200 + i)) for i in range(4)]
+    script.append((end + 400.0, encode_frame(MsgType.GET_STATUS, 250)))
+    run = run_avr(script, 20, tmp_path)
+    hello = HelloReply.decode(FrameParser().feed(run.frames[0][1])[0].body)
+    reports = statuses(run)
+    running = reports[2:-1]  # the first ones are still speeding up
+    assert running and all(status.velocities == tuple(v // 1000 for v in velocities) for status in running), [
+        status.velocities for status in running
+    ]
+    last = [v * 10 * (commands - 1) // 1_000_000 for v in velocities]
+    held = [t + v * hello.motion_lead_ms // 1_000_000 for t, v in zip(last, velocities, strict=True)]
+    assert list(reports[-1].positions) == held
+    assert reports[-1].velocities == (0, 0, 0, 0)
+    assert reports[-1].enabled
 
 
 def test_avr_build_watchdog_disables_the_motors_after_silence(tmp_path):

@@ -1,20 +1,24 @@
-"""The firmware's protocol rules (device_model) and the step generator."""
+"""The firmware's protocol rules (device_model) and the step generator, fixed and moving targets."""
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wrist_driver.device_model import DeviceModel
 from wrist_driver.framing import Frame
 from wrist_driver.messages import (
+    HelloReply,
     MsgType,
     NakReason,
     Status,
     encode_enable,
     encode_hello,
     encode_limits,
+    encode_motion,
     encode_set_position,
     encode_targets,
 )
-from wrist_driver.stepper import StepperChannel
+from wrist_driver.stepper import MAX_MOTION_TARGET, MOTION_LEAD_MS, StepperChannel
 
 
 def request(device, msg_type, seq, body=b"", now_ms=0):
@@ -93,3 +97,167 @@ def test_step_generator_changes_speed_by_at_most_the_acceleration_per_millisecon
         channel.plan_tick()
         assert abs(channel.velocity_msps - previous) <= 20000 or channel.velocity_msps == 0
         previous = channel.velocity_msps
+
+
+# -- SET_MOTION: moving targets ---------------------------------------------------------------------
+
+
+def motion(device, seq, targets, velocities):
+    return request(device, MsgType.SET_MOTION, seq, encode_motion(targets, velocities))
+
+
+def trunc_steps(velocity_msps, ticks):
+    """Whole steps a target moving at velocity_msps gains in `ticks` ms, toward zero."""
+    magnitude = abs(velocity_msps) * ticks // 1_000_000
+    return magnitude if velocity_msps >= 0 else -magnitude
+
+
+@pytest.mark.parametrize("velocity", [300_000, -123_456, 4_999_999, 1, -1_000_000])
+def test_a_moving_target_advances_exactly_along_its_velocity_for_the_lead_then_holds(velocity):
+    device = ready_device()
+    assert motion(device, 3, [100, 0, 0, 0], [velocity, 0, 0, 0]).msg_type == MsgType.ACK
+    for tick in range(1, MOTION_LEAD_MS + 40):
+        device.plan_tick()
+        expected = 100 + trunc_steps(velocity, min(tick, MOTION_LEAD_MS))
+        assert device.channels[0].target == expected, f"tick {tick}"
+    assert device.channels[0].feed_msps == 0
+
+
+def test_a_streamed_ramp_runs_the_motor_at_a_steady_speed_where_fixed_targets_make_it_saw():
+    """The issue's symptom: the same 10 ms commands as fixed targets make the motor's speed saw at 100 Hz."""
+
+    def stream(with_velocity):
+        device = ready_device()
+        request(device, MsgType.SET_LIMITS, 3, encode_limits([3000] * 4, [32000] * 4))
+        speeds = []
+        velocity = 400_000  # 400 steps/s
+        for k in range(60):
+            target = velocity * 10 * k // 1_000_000
+            if with_velocity:
+                motion(device, 4 + k, [target, 0, 0, 0], [velocity, 0, 0, 0])
+            else:
+                request(device, MsgType.SET_TARGETS, 4 + k, encode_targets([target, 0, 0, 0]))
+            for _ in range(10):
+                device.plan_tick()
+                speeds.append(device.channels[0].velocity_msps)
+        return speeds[100:]  # after the start-up
+
+    fixed, moving = stream(False), stream(True)
+    assert max(fixed) - min(fixed) > 100_000  # a 100 Hz sawtooth of more than 100 steps/s
+    assert set(moving) == {400_000}  # exactly at the feedforward: moving with the target, phase and all
+
+
+def test_the_feedforward_never_drives_a_motor_beyond_its_speed_limit():
+    device = ready_device()
+    request(device, MsgType.SET_LIMITS, 3, encode_limits([1000] * 4, [8000] * 4))
+    for k in range(30):
+        target = 2_000 * 10 * k // 1000
+        motion(device, 4 + k, [target, -target, 0, 0], [2_000_000, -2_000_000, 0, 0])
+        for _ in range(10):
+            device.plan_tick()
+            assert all(abs(c.velocity_msps) <= 1_000_000 for c in device.channels)
+    assert device.channels[0].velocity_msps == 1_000_000  # clipped at v_max, still running
+
+
+def test_a_silent_host_leaves_the_motor_holding_at_the_last_command_plus_the_lead():
+    device = ready_device()
+    velocities = [250_000, -250_000, 0, 7_000]
+    motion(device, 3, [50, -50, 5, 0], velocities)
+    for _ in range(2000):
+        device.plan_tick()
+    expected = [50 + trunc_steps(250_000, 50), -50 + trunc_steps(-250_000, 50), 5, trunc_steps(7_000, 50)]
+    assert [c.position for c in device.channels] == expected
+    assert not any(c.moving for c in device.channels)
+
+
+def test_set_targets_ends_a_feedforward():
+    device = ready_device()
+    motion(device, 3, [0, 0, 0, 0], [1_000_000] * 4)
+    for _ in range(10):
+        device.plan_tick()
+    request(device, MsgType.SET_TARGETS, 4, encode_targets([5, 5, 5, 5]))
+    assert all(c.feed_msps == 0 for c in device.channels)
+    for _ in range(1000):
+        device.plan_tick()
+        assert all(c.target == 5 for c in device.channels)
+    assert [c.position for c in device.channels] == [5, 5, 5, 5]
+
+
+def test_enable_and_disable_end_a_feedforward():
+    device = ready_device()
+    motion(device, 3, [0, 0, 0, 0], [1_000_000] * 4)
+    device.plan_tick()
+    request(device, MsgType.SET_ENABLE, 4, encode_enable(True))
+    assert all(c.feed_msps == 0 and c.target == c.position for c in device.channels)
+    motion(device, 5, [0, 0, 0, 0], [1_000_000] * 4)
+    request(device, MsgType.SET_ENABLE, 6, encode_enable(False))
+    assert all(c.feed_msps == 0 and not c.moving for c in device.channels)
+
+
+def test_set_position_is_busy_for_a_motor_whose_target_moves_even_at_zero_speed():
+    device = ready_device()
+    motion(device, 3, [0, 0, 0, 0], [0, 10, 0, 0])  # motor 2: 0.01 steps/s, at its target, speed 0
+    assert device.channels[1].velocity_msps == 0 and device.channels[1].target == device.channels[1].position
+    busy = request(device, MsgType.SET_POSITION, 4, encode_set_position(0b0010, [7, 7, 7, 7]))
+    assert busy.body == bytes((NakReason.BUSY,))
+    assert request(device, MsgType.SET_POSITION, 5, encode_set_position(0b0001, [7, 7, 7, 7])).msg_type == (
+        MsgType.ACK
+    )
+
+
+@pytest.mark.parametrize(
+    ("targets", "velocities", "reason"),
+    [
+        ([0, 0, 0, 0], [5_000_001, 0, 0, 0], NakReason.BAD_VALUE),
+        ([0, 0, 0, 0], [0, 0, 0, -5_000_001], NakReason.BAD_VALUE),
+        ([MAX_MOTION_TARGET + 1, 0, 0, 0], [0, 0, 0, 0], NakReason.BAD_VALUE),
+        ([0, -(2**31), 0, 0], [0, 0, 0, 0], NakReason.BAD_VALUE),
+        ([0, 0, 0], [0, 0, 0], NakReason.BAD_LENGTH),
+    ],
+)
+def test_out_of_range_or_short_motions_are_refused(targets, velocities, reason):
+    device = ready_device()
+    reply = motion(device, 3, targets, velocities)
+    assert reply.body == bytes((reason,))
+    assert all(c.target == 0 and c.feed_msps == 0 for c in device.channels)
+
+
+def test_a_motion_while_disabled_is_refused():
+    device = DeviceModel()
+    request(device, MsgType.HELLO, 1, encode_hello())
+    assert motion(device, 2, [1, 2, 3, 4], [0] * 4).body == bytes((NakReason.DISABLED,))
+
+
+def test_an_older_host_is_refused_by_version_and_the_reply_names_the_lead():
+    device = DeviceModel()
+    assert request(device, MsgType.HELLO, 1, encode_hello(1)).body == bytes((NakReason.VERSION,))
+    hello = HelloReply.decode(request(device, MsgType.HELLO, 2, encode_hello()).body)
+    assert (hello.protocol_version, hello.motion_lead_ms) == (2, MOTION_LEAD_MS)
+
+
+channel_commands = st.lists(
+    st.tuples(st.integers(-3000, 3000), st.integers(1, 120)),  # (target, ms until the next command)
+    min_size=1,
+    max_size=12,
+)
+
+
+@given(
+    channel_commands,
+    st.integers(1, 5000),
+    st.integers(1, 1_000_000),
+)
+@settings(max_examples=200, deadline=None)
+def test_a_motion_with_zero_velocity_moves_exactly_as_a_fixed_target(commands, max_speed, acceleration):
+    fixed = StepperChannel(max_speed=max_speed, acceleration=acceleration)
+    moving = StepperChannel(max_speed=max_speed, acceleration=acceleration)
+    for target, duration in commands:
+        fixed.set_target(target)
+        moving.set_motion(target, 0)
+        for _ in range(duration):
+            assert fixed.plan_tick() == moving.plan_tick()
+        assert (fixed.position, fixed.velocity_msps, fixed.phase) == (
+            moving.position,
+            moving.velocity_msps,
+            moving.phase,
+        )

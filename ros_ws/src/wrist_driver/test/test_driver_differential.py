@@ -22,9 +22,11 @@ from wrist_driver.messages import (
     MsgType,
     encode_hello,
     encode_limits,
+    encode_motion,
     encode_set_position,
     encode_targets,
 )
+from wrist_driver.stepper import MAX_MOTION_TARGET
 
 
 class ScriptedCore:
@@ -74,6 +76,13 @@ def test_both_parsers_yield_the_same_frames_and_rejections(core, stream):
 
 int32 = st.integers(-(2**31), 2**31 - 1)
 small_steps = st.integers(-5000, 5000)
+motion_targets = st.one_of(
+    small_steps, st.sampled_from([MAX_MOTION_TARGET, -MAX_MOTION_TARGET, MAX_MOTION_TARGET + 1, -(2**31)])
+)
+# millisteps/s: mostly within the device's 5000 steps/s, now and then just beyond (NAK BAD_VALUE)
+feedforward = st.one_of(
+    st.integers(-5_000_000, 5_000_000), st.integers(-3000, 3000), st.sampled_from([5_000_001, -5_000_001])
+)
 requests = st.one_of(
     st.builds(lambda v: (MsgType.HELLO, encode_hello(v)), st.sampled_from([1, 1, 1, 2])),
     st.just((MsgType.HEARTBEAT, b"")),
@@ -86,6 +95,16 @@ requests = st.one_of(
     ),
     st.builds(
         lambda t: (MsgType.SET_TARGETS, encode_targets(t)), st.lists(small_steps, min_size=4, max_size=4)
+    ),
+    st.builds(
+        lambda t, v: (MsgType.SET_MOTION, encode_motion(t, v)),
+        st.lists(motion_targets, min_size=4, max_size=4),
+        st.lists(feedforward, min_size=4, max_size=4),
+    ),
+    st.builds(
+        lambda t, v: (MsgType.SET_MOTION, encode_motion(t, v)),  # the right size for another motor count
+        st.lists(small_steps, min_size=3, max_size=3),
+        st.lists(feedforward, min_size=3, max_size=3),
     ),
     st.builds(
         lambda m, p: (MsgType.SET_POSITION, encode_set_position(m, p)),
@@ -116,9 +135,69 @@ def test_both_devices_answer_any_request_sequence_identically(core, sequence):
             assert core.ask(f"advance {step[1]}") == "ok"
             python.advance(step[1])
             assert core.ask("positions") == " ".join(str(p) for p in python.positions())
+            assert core.ask("targets") == " ".join(str(t) for t in python.targets())
         else:
             noise = step[1] + b"\x00"
             assert core.ask(f"send {tohex(noise)}") == tohex(python.send(noise))
     assert core.ask(f"send {tohex(encode_frame(MsgType.GET_STATUS, 77))}") == tohex(
         python.send(encode_frame(MsgType.GET_STATUS, 77))
     )
+
+
+valid_limits = st.tuples(
+    st.lists(st.integers(1, 5000), min_size=4, max_size=4),
+    st.lists(st.integers(1, 1_000_000), min_size=4, max_size=4),
+)
+streamed = st.lists(
+    st.tuples(
+        st.sampled_from([MsgType.SET_MOTION] * 5 + [MsgType.SET_TARGETS]),
+        st.lists(small_steps, min_size=4, max_size=4),
+        st.lists(feedforward, min_size=4, max_size=4),
+        st.integers(1, 80),  # ms to the next command: within the lead, and beyond it
+    ),
+    min_size=1,
+    max_size=25,
+)
+
+
+def ramp_commands(velocities, steps):
+    """A streamed trajectory: each command where the last one's target has got to, give or take a step."""
+    targets, commands = [0, 0, 0, 0], []
+    for gap, jitter in steps:
+        commands.append((MsgType.SET_MOTION, list(targets), list(velocities), gap))
+        targets = [t + int(v * gap / 1_000_000) + jitter for t, v in zip(targets, velocities, strict=True)]
+    return commands
+
+
+ramps = st.builds(
+    ramp_commands,
+    st.lists(st.integers(-2_000_000, 2_000_000), min_size=4, max_size=4),
+    st.lists(st.tuples(st.integers(5, 15), st.integers(-1, 1)), min_size=5, max_size=40),
+)
+
+
+@given(valid_limits, st.one_of(streamed, ramps))
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_both_devices_follow_any_streamed_motion_identically(core, limits, commands):
+    """Moving targets, the lead running out, clipping at max_speed and SET_TARGETS ending a feedforward."""
+    python = Session()
+    assert core.ask("reset") == "ok"
+    setup = [
+        encode_frame(MsgType.HELLO, 1, encode_hello()),
+        encode_frame(MsgType.SET_LIMITS, 2, encode_limits(*limits)),
+        encode_frame(MsgType.SET_ENABLE, 3, bytes((1,))),
+    ]
+    for wire in setup:
+        assert core.ask(f"send {tohex(wire)}") == tohex(python.send(wire))
+    for seq, (msg_type, targets, velocities, gap) in enumerate(commands, start=4):
+        body = (
+            encode_motion(targets, velocities) if msg_type == MsgType.SET_MOTION else encode_targets(targets)
+        )
+        wire = encode_frame(int(msg_type), seq & 0xFF, body)
+        assert core.ask(f"send {tohex(wire)}") == tohex(python.send(wire))
+        assert core.ask(f"advance {gap}") == "ok"
+        python.advance(gap)
+        assert core.ask("positions") == " ".join(str(p) for p in python.positions())
+        assert core.ask("targets") == " ".join(str(t) for t in python.targets())
+    status = encode_frame(MsgType.GET_STATUS, 200)
+    assert core.ask(f"send {tohex(status)}") == tohex(python.send(status))

@@ -52,7 +52,8 @@ def connection(emulator):
 
 def test_handshake_reports_the_firmware_constants(link):
     hello = link.hello()
-    assert (hello.protocol_version, hello.motor_count, hello.microsteps_per_rev) == (1, 4, 1600)
+    assert (hello.protocol_version, hello.motor_count, hello.microsteps_per_rev) == (2, 4, 1600)
+    assert hello.motion_lead_ms == 50
 
 
 def test_targets_reach_the_emulated_steppers(emulator, link):

@@ -11,9 +11,11 @@ from wrist_driver.messages import (
     Status,
     StatusFlag,
     decode_limits,
+    decode_motion,
     decode_set_position,
     decode_targets,
     encode_limits,
+    encode_motion,
     encode_set_position,
     encode_targets,
 )
@@ -55,8 +57,27 @@ def test_status_round_trip_and_fits_one_frame(uptime, flags, trips, crc_errors, 
 
 
 def test_hello_reply_round_trip():
-    hello = HelloReply(1, (1, 2, 3), 4, 1600, 200, 10000)
+    hello = HelloReply(2, (1, 2, 3), 4, 1600, 200, 10000, 50)
     assert HelloReply.decode(hello.encode()) == hello
+
+
+def test_a_protocol_1_hello_reply_is_refused_naming_sizes_and_version():
+    version_1 = HelloReply(1, (1, 0, 0), 4, 1600, 200, 5000).encode()[:-2]  # 11 bytes: no motion lead
+    with pytest.raises(BodyError, match=r"must be 13 bytes \(protocol 2\), got 11 \(protocol version 1\)"):
+        HelloReply.decode(version_1)
+
+
+@given(st.lists(st.tuples(int32, int32), min_size=4, max_size=4))
+def test_motion_round_trip_and_fits_one_frame(pairs):
+    targets, velocities = [p[0] for p in pairs], [p[1] for p in pairs]
+    body = encode_motion(targets, velocities)
+    assert len(body) == 32 and len(body) <= MAX_BODY
+    assert decode_motion(body) == (targets, velocities)
+
+
+def test_motion_decode_names_the_expected_size():
+    with pytest.raises(BodyError, match="SET_MOTION body must be 8 n bytes, got 12"):
+        decode_motion(b"\x00" * 12)
 
 
 def test_status_decode_names_the_expected_size():

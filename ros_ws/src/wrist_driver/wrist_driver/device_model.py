@@ -19,12 +19,13 @@ from wrist_driver.messages import (
     Status,
     StatusFlag,
     decode_limits,
+    decode_motion,
     decode_set_position,
     decode_targets,
 )
-from wrist_driver.stepper import StepperChannel
+from wrist_driver.stepper import MAX_MOTION_TARGET, MOTION_LEAD_MS, StepperChannel
 
-FIRMWARE_VERSION = (1, 0, 0)
+FIRMWARE_VERSION = (1, 1, 0)
 MAX_ACCELERATION = 1_000_000
 """Largest accepted acceleration limit (steps/s²)."""
 
@@ -37,6 +38,8 @@ class DeviceConfig:
     microsteps_per_rev: int = 1600
     watchdog_ms: int = 200
     max_step_rate: int = 5_000
+    motion_lead_ms: int = MOTION_LEAD_MS
+    protocol_version: int = PROTOCOL_VERSION  # another only to emulate an older or newer firmware
     firmware_version: tuple[int, int, int] = FIRMWARE_VERSION
 
 
@@ -93,7 +96,7 @@ class DeviceModel:
         if frame.msg_type == MsgType.HELLO:
             if len(body) != 1:
                 return nak(NakReason.BAD_LENGTH)
-            if body[0] != PROTOCOL_VERSION:
+            if body[0] != self.config.protocol_version:
                 return nak(NakReason.VERSION)
             self.handshaken = True
             self._disable()
@@ -105,6 +108,7 @@ class DeviceModel:
             MsgType.SET_LIMITS,
             MsgType.SET_TARGETS,
             MsgType.SET_POSITION,
+            MsgType.SET_MOTION,
         ):
             return nak(NakReason.UNKNOWN_TYPE)
         if not self.handshaken:
@@ -146,7 +150,20 @@ class DeviceModel:
             if not self.enabled:
                 return nak(NakReason.DISABLED)
             for channel, target in zip(self.channels, decode_targets(body), strict=True):
-                channel.target = target
+                channel.set_target(target)
+            return ack()
+        if frame.msg_type == MsgType.SET_MOTION:
+            if len(body) != 8 * n:
+                return nak(NakReason.BAD_LENGTH)
+            targets, velocities = decode_motion(body)
+            if any(abs(t) > MAX_MOTION_TARGET for t in targets) or any(
+                abs(v) > self.config.max_step_rate * 1000 for v in velocities
+            ):
+                return nak(NakReason.BAD_VALUE)
+            if not self.enabled:
+                return nak(NakReason.DISABLED)
+            for channel, target, velocity in zip(self.channels, targets, velocities, strict=True):
+                channel.set_motion(target, velocity, self.config.motion_lead_ms)
             return ack()
         # SET_POSITION
         if len(body) != 1 + 4 * n:
@@ -158,10 +175,7 @@ class DeviceModel:
         if mask >> n:
             return nak(NakReason.BAD_VALUE)
         chosen = [i for i in range(n) if mask & (1 << i)]
-        if any(
-            self.channels[i].velocity_msps != 0 or self.channels[i].target != self.channels[i].position
-            for i in chosen
-        ):
+        if any(self.channels[i].moving for i in chosen):
             return nak(NakReason.BUSY)
         for i in chosen:
             self.channels[i].position = positions[i]
@@ -195,12 +209,13 @@ class DeviceModel:
     # -- replies --------------------------------------------------------------------------------
     def hello_reply(self) -> HelloReply:
         return HelloReply(
-            PROTOCOL_VERSION,
+            self.config.protocol_version,
             self.config.firmware_version,
             self.config.motor_count,
             self.config.microsteps_per_rev,
             self.config.watchdog_ms,
             self.config.max_step_rate,
+            self.config.motion_lead_ms,
         )
 
     def status(self, now_ms: int) -> Status:

@@ -11,7 +11,8 @@ import enum
 import struct
 from dataclasses import dataclass
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
+"""2: SET_MOTION (targets with a velocity) and motion_lead_ms in HELLO_REPLY; 1 had neither."""
 
 
 class MsgType(enum.IntEnum):
@@ -22,6 +23,7 @@ class MsgType(enum.IntEnum):
     SET_LIMITS = 0x05
     SET_TARGETS = 0x06
     SET_POSITION = 0x07
+    SET_MOTION = 0x08
 
     ACK = 0x80
     NAK = 0x81
@@ -45,7 +47,10 @@ NAK_DESCRIPTIONS = {
     NakReason.NOT_READY: "no handshake since the device booted (send HELLO first)",
     NakReason.BAD_VALUE: "a field is out of range",
     NakReason.DISABLED: "motors are disabled (enable them first; a watchdog trip disables them)",
-    NakReason.VERSION: "protocol version not supported by the firmware",
+    NakReason.VERSION: (
+        f"the firmware does not speak this driver's protocol version {PROTOCOL_VERSION} "
+        "(flash the firmware built from the same source, wrist_driver/firmware)"
+    ),
     NakReason.BUSY: "motors must be at rest for this command",
 }
 
@@ -76,8 +81,10 @@ class HelloReply:
     microsteps_per_rev: int
     watchdog_ms: int
     max_step_rate: int
+    motion_lead_ms: int = 50
+    """How long (ms) a SET_MOTION target keeps moving along its velocity without a newer command."""
 
-    _FORMAT = struct.Struct("<BBBBBHHH")
+    _FORMAT = struct.Struct("<BBBBBHHHH")
 
     def encode(self) -> bytes:
         return self._FORMAT.pack(
@@ -87,14 +94,21 @@ class HelloReply:
             self.microsteps_per_rev,
             self.watchdog_ms,
             self.max_step_rate,
+            self.motion_lead_ms,
         )
 
     @classmethod
     def decode(cls, body: bytes) -> HelloReply:
         if len(body) != cls._FORMAT.size:
-            raise BodyError(f"HELLO_REPLY body must be {cls._FORMAT.size} bytes, got {len(body)}")
-        version, major, minor, patch, motors, microsteps, watchdog_ms, max_rate = cls._FORMAT.unpack(body)
-        return cls(version, (major, minor, patch), motors, microsteps, watchdog_ms, max_rate)
+            version = f"protocol version {body[0]}" if body else "no protocol version"
+            raise BodyError(
+                f"HELLO_REPLY body must be {cls._FORMAT.size} bytes (protocol {PROTOCOL_VERSION}), got "
+                f"{len(body)} ({version})"
+            )
+        version, major, minor, patch, motors, microsteps, watchdog_ms, max_rate, lead = cls._FORMAT.unpack(
+            body
+        )
+        return cls(version, (major, minor, patch), motors, microsteps, watchdog_ms, max_rate, lead)
 
     @property
     def firmware_version_text(self) -> str:
@@ -168,6 +182,19 @@ def decode_targets(body: bytes) -> list[int]:
     if len(body) % 4:
         raise BodyError(f"SET_TARGETS body must be 4 n bytes, got {len(body)}")
     return list(struct.unpack(f"<{len(body) // 4}i", body))
+
+
+def encode_motion(targets: list[int], velocities_msps: list[int]) -> bytes:
+    """SET_MOTION: per motor an absolute target (steps, i32) and its velocity (millisteps/s, i32)."""
+    return b"".join(struct.pack("<ii", t, v) for t, v in zip(targets, velocities_msps, strict=True))
+
+
+def decode_motion(body: bytes) -> tuple[list[int], list[int]]:
+    """SET_MOTION body → (targets in steps, velocities in millisteps/s)."""
+    if len(body) % 8:
+        raise BodyError(f"SET_MOTION body must be 8 n bytes, got {len(body)}")
+    values = struct.unpack(f"<{len(body) // 4}i", body)
+    return list(values[0::2]), list(values[1::2])
 
 
 def encode_set_position(mask: int, positions: list[int]) -> bytes:

@@ -11,6 +11,7 @@
 //                                        send <hex>    -> the concatenated reply frames ("-" for none)
 //                                        advance <ms>  -> "ok" (per ms: plan, ticks, watchdog check)
 //                                        positions     -> the step count of each motor
+//                                        targets       -> the (moving) target of each motor, steps
 //
 // In serving mode every elapsed millisecond runs one speed plan and TICKS_PER_PLAN timer ticks, exactly as
 // the Mega's loop and Timer1 interrupt do, then the protocol watchdog, all on the steady clock.
@@ -171,7 +172,7 @@ int selftest(const char* path) {
       got.insert(got.begin(), std::to_string(parser.rejected()));
       std::vector<std::string> want(t.begin() + 2, t.end());
       if (got != want) problem = "parser yields different frames or rejections";
-    } else if (kind == "send" || kind == "advance" || kind == "positions") {
+    } else if (kind == "send" || kind == "advance" || kind == "positions" || kind == "targets") {
       if (session == nullptr) {
         fprintf(stderr, "line %d: %s outside a session\n", number, kind.c_str());
         return 2;
@@ -183,12 +184,18 @@ int selftest(const char* path) {
         long count = strtol(t[1].c_str(), nullptr, 10);
         for (long i = 0; i < count; ++i) session->advance_one_ms();
       } else {
+        bool positions = kind == "positions";
         std::string got, want;
-        for (uint8_t i = 0; i < wrist::MOTOR_COUNT; ++i) {
-          got += std::to_string(session->device.channel(i).position()) + " ";
+        for (uint8_t i = 0; i < wrist::MOTOR_COUNT && 1u + i < t.size(); ++i) {
+          const wrist::Stepper& channel = session->device.channel(i);
+          got += std::to_string(positions ? channel.position() : channel.target()) + " ";
           want += t[1 + i] + " ";
         }
-        if (got != want) problem = "session " + name + ": positions " + got + "expected " + want;
+        if (t.size() != 1u + wrist::MOTOR_COUNT) {
+          problem = "session " + name + ": " + kind + " needs one value per motor";
+        } else if (got != want) {
+          problem = "session " + name + ": " + kind + " " + got + "expected " + want;
+        }
       }
     } else {
       fprintf(stderr, "line %d: unknown vector kind %s\n", number, kind.c_str());
@@ -230,9 +237,10 @@ int script() {
       long count = strtol(argument.c_str(), nullptr, 10);
       for (long i = 0; i < count; ++i) link->advance_one_ms();
       std::cout << "ok\n";
-    } else if (kind == "positions") {
+    } else if (kind == "positions" || kind == "targets") {
       for (uint8_t i = 0; i < wrist::MOTOR_COUNT; ++i) {
-        std::cout << (i ? " " : "") << link->device.channel(i).position();
+        const wrist::Stepper& channel = link->device.channel(i);
+        std::cout << (i ? " " : "") << (kind == "positions" ? channel.position() : channel.target());
       }
       std::cout << "\n";
     } else {

@@ -5,9 +5,10 @@
 
 namespace wrist {
 
-const uint8_t PROTOCOL_VERSION = 1;
+// 2: SET_MOTION (targets with a velocity) and motion_lead_ms in HELLO_REPLY.
+const uint8_t PROTOCOL_VERSION = 2;
 const uint8_t FIRMWARE_MAJOR = 1;
-const uint8_t FIRMWARE_MINOR = 0;
+const uint8_t FIRMWARE_MINOR = 1;
 const uint8_t FIRMWARE_PATCH = 0;
 
 const uint8_t MOTOR_COUNT = 4;
@@ -22,6 +23,12 @@ const uint32_t TICK_HZ = 10000;
 const uint16_t MAX_STEP_RATE = 5000;
 const uint32_t MAX_ACCELERATION = 1000000;
 const uint16_t TICKS_PER_PLAN = TICK_HZ / 1000;
+// A SET_MOTION target moves along its velocity for this many 1 ms plans, then holds: five 10 ms command
+// periods, so a command or two may be late or lost without a stop, and a silent host leaves the motor at
+// most MOTION_LEAD_MS x velocity past its last command (the watchdog then disables it).
+const uint16_t MOTION_LEAD_MS = 50;
+// Largest |target| of a SET_MOTION (steps): the advance can then never overflow an int32.
+const int32_t MAX_MOTION_TARGET = 1L << 30;
 
 // Frames: payload = type seq body crc16; one frame fits the Mega's 64-byte serial receive buffer.
 const uint8_t MAX_PAYLOAD = 60;

@@ -39,7 +39,7 @@ void nak(const Frame& request, NakReason reason, Frame& reply) {
   reply.body[0] = reason;
 }
 
-bool known_request(uint8_t type) { return type >= MSG_HEARTBEAT && type <= MSG_SET_POSITION; }
+bool known_request(uint8_t type) { return type >= MSG_HEARTBEAT && type <= MSG_SET_MOTION; }
 
 }  // namespace
 
@@ -78,6 +78,7 @@ void Device::dispatch(const Frame& request, uint32_t now_ms, Frame& reply) {
     p = write_u16(p, MICROSTEPS_PER_REV);
     p = write_u16(p, WATCHDOG_MS);
     p = write_u16(p, MAX_STEP_RATE);
+    p = write_u16(p, MOTION_LEAD_MS);
     reply.length = static_cast<uint8_t>(p - reply.body);
     return;
   }
@@ -119,6 +120,21 @@ void Device::dispatch(const Frame& request, uint32_t now_ms, Frame& reply) {
       if (!enabled_) return nak(request, NAK_DISABLED, reply);
       for (uint8_t i = 0; i < n; ++i) channels_[i].set_target(read_i32(body + 4 * i));
       return ack(request, reply);
+    case MSG_SET_MOTION: {
+      if (request.length != 8 * n) return nak(request, NAK_BAD_LENGTH, reply);
+      const int32_t max_feed = static_cast<int32_t>(MAX_STEP_RATE) * 1000;
+      for (uint8_t i = 0; i < n; ++i) {
+        int32_t target = read_i32(body + 8 * i);
+        int32_t feed = read_i32(body + 8 * i + 4);
+        // Compared without negating: -INT32_MIN would overflow.
+        if (target > MAX_MOTION_TARGET || target < -MAX_MOTION_TARGET || feed > max_feed || feed < -max_feed) {
+          return nak(request, NAK_BAD_VALUE, reply);
+        }
+      }
+      if (!enabled_) return nak(request, NAK_DISABLED, reply);
+      for (uint8_t i = 0; i < n; ++i) channels_[i].set_motion(read_i32(body + 8 * i), read_i32(body + 8 * i + 4));
+      return ack(request, reply);
+    }
     default: {  // MSG_SET_POSITION
       if (request.length != 1 + 4 * n) return nak(request, NAK_BAD_LENGTH, reply);
       uint8_t mask = body[0];

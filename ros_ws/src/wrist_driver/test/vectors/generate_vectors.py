@@ -22,9 +22,11 @@ from wrist_driver.messages import (
     encode_enable,
     encode_hello,
     encode_limits,
+    encode_motion,
     encode_set_position,
     encode_targets,
 )
+from wrist_driver.stepper import MAX_MOTION_TARGET, MOTION_LEAD_MS
 
 COBS_ANCHORS = [
     (b"", "01"),
@@ -62,9 +64,128 @@ class Writer:
     def positions(self) -> None:
         self.lines.append("  positions " + " ".join(str(p) for p in self.session.positions()))
 
+    def targets(self) -> None:
+        self.lines.append("  targets " + " ".join(str(t) for t in self.session.targets()))
+
     def end(self) -> None:
         self.lines.append("end")
         self.session = None
+
+
+def write_motion_sessions(out: Writer, hello: bytes) -> None:
+    """SET_MOTION: moving targets, the lead bound, signs, clipping, and what ends a feedforward."""
+    lead = MOTION_LEAD_MS
+    out.start("motion_feedforward")
+    out.send(hello)
+    # motor 4's speed limit (1000 steps/s) is below its feedforward (2000 steps/s): clipped
+    out.send(
+        wire(MsgType.SET_LIMITS, 2, encode_limits([2000, 2000, 5000, 1000], [20000, 20000, 200000, 8000]))
+    )
+    out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
+    # a ramp streamed every 10 ms, each command where the previous one's target has got to
+    velocities = [300_000, -123_456, 4_999_999, 2_000_000]  # millisteps/s
+    seq = 4
+    for k in range(12):
+        targets = [v * 10 * k // 1_000_000 for v in velocities]
+        out.send(wire(MsgType.SET_MOTION, seq, encode_motion(targets, velocities)))
+        seq += 1
+        out.advance(3)
+        out.targets()
+        out.advance(7)
+        out.positions()
+        if k % 4 == 3:
+            out.send(wire(MsgType.GET_STATUS, seq))
+            seq += 1
+    # the host goes silent: the targets advance for the rest of the lead, then hold
+    out.advance(lead - 11)
+    out.targets()
+    out.advance(1)
+    out.targets()
+    out.advance(1)
+    out.targets()
+    out.send(wire(MsgType.HEARTBEAT, seq))
+    out.advance(150)
+    out.send(wire(MsgType.HEARTBEAT, seq + 1))
+    out.advance(150)
+    out.positions()
+    out.send(wire(MsgType.GET_STATUS, seq + 2))
+    out.end()
+
+    out.start("motion_ends")
+    out.send(hello)
+    out.send(wire(MsgType.SET_LIMITS, 2, encode_limits([3000] * 4, [30000] * 4)))
+    out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
+    # a feedforward at the motor's own position: not at rest, so SET_POSITION is BUSY at once
+    out.send(wire(MsgType.SET_MOTION, 4, encode_motion([0, 0, 0, 0], [1_000_000, -1_000_000, 0, 250_000])))
+    out.send(wire(MsgType.SET_POSITION, 5, encode_set_position(0b1000, [0, 0, 0, 7])))
+    out.send(wire(MsgType.SET_POSITION, 6, encode_set_position(0b0100, [0, 0, 9, 0])))  # v = 0: at rest
+    out.advance(20)
+    out.targets()
+    # a retransmission is answered from the cache and does not restart the lead
+    out.send(wire(MsgType.SET_MOTION, 7, encode_motion([20, -20, 9, 5], [1_000_000, -1_000_000, 0, 250_000])))
+    out.advance(30)
+    out.send(wire(MsgType.SET_MOTION, 7, encode_motion([20, -20, 9, 5], [1_000_000, -1_000_000, 0, 250_000])))
+    out.advance(19)
+    out.targets()
+    out.advance(1)
+    out.targets()
+    out.advance(10)
+    out.targets()
+    # SET_TARGETS ends a feedforward: its target holds
+    out.send(wire(MsgType.SET_MOTION, 8, encode_motion([60, -60, 9, 20], [2_000_000, -700_000, 1, -250_000])))
+    out.advance(15)
+    out.send(wire(MsgType.SET_TARGETS, 9, encode_targets([90, -70, 9, 16])))
+    out.advance(25)
+    out.targets()
+    out.advance(150)
+    out.send(wire(MsgType.HEARTBEAT, 30))  # within the watchdog
+    out.advance(150)
+    out.positions()
+    # a velocity of 0 is SET_TARGETS
+    out.send(wire(MsgType.SET_MOTION, 10, encode_motion([-40, 40, 9, 16], [0, 0, 0, 0])))
+    out.advance(190)
+    out.positions()
+    out.targets()
+    # SET_ENABLE 1 holds every motor where it is, feedforward gone; SET_ENABLE 0 stops at once
+    out.send(wire(MsgType.SET_MOTION, 11, encode_motion([-40, 40, 9, 16], [3_000_000, -3_000_000, 0, 5])))
+    out.advance(12)
+    out.send(wire(MsgType.SET_ENABLE, 12, encode_enable(True)))
+    out.targets()
+    out.advance(100)
+    out.positions()
+    out.targets()
+    out.send(wire(MsgType.SET_MOTION, 13, encode_motion([100, 100, 100, 100], [500_000] * 4)))
+    out.advance(9)
+    out.send(wire(MsgType.SET_ENABLE, 14, encode_enable(False)))
+    out.advance(40)
+    out.positions()
+    out.targets()
+    out.send(wire(MsgType.SET_MOTION, 15, encode_motion([0, 0, 0, 0], [1, 1, 1, 1])))  # disabled
+    out.send(wire(MsgType.SET_ENABLE, 16, encode_enable(True)))
+    out.send(wire(MsgType.SET_POSITION, 17, encode_set_position(0b1111, [0, 0, 0, 0])))
+    out.send(wire(MsgType.GET_STATUS, 18))
+    out.end()
+
+    # No time-dependent replies: the AVR build in simavr answers this session byte for byte too.
+    out.start("motion_refusals")
+    out.send(hello)
+    out.send(wire(MsgType.SET_MOTION, 2, encode_motion([1, 2, 3, 4], [0, 0, 0, 0])))  # before SET_ENABLE
+    out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
+    out.send(wire(MsgType.SET_MOTION, 4, encode_targets([1, 2, 3, 4])))  # 16 bytes, not 32
+    out.send(wire(MsgType.SET_MOTION, 5, encode_motion([1, 2, 3], [0, 0, 0])))
+    top = 5000 * 1000  # max_step_rate, millisteps/s
+    out.send(wire(MsgType.SET_MOTION, 6, encode_motion([0, 0, 0, 0], [0, top + 1, 0, 0])))
+    out.send(wire(MsgType.SET_MOTION, 7, encode_motion([0, 0, 0, 0], [0, 0, -top - 1, 0])))
+    out.send(wire(MsgType.SET_MOTION, 8, encode_motion([0, 0, 0, -(2**31)], [0, 0, 0, 0])))
+    out.send(wire(MsgType.SET_MOTION, 9, encode_motion([MAX_MOTION_TARGET + 1, 0, 0, 0], [0, 0, 0, 0])))
+    extremes = encode_motion([MAX_MOTION_TARGET, -MAX_MOTION_TARGET, 0, 0], [top, -top, 0, 0])
+    out.send(wire(MsgType.SET_MOTION, 10, extremes))
+    out.send(wire(MsgType.SET_MOTION, 10, encode_motion([0, 0, 0, 0], [0, 0, 0, 0])))  # a retry: not executed
+    out.send(wire(MsgType.SET_POSITION, 11, encode_set_position(0b0001, [0, 0, 0, 0])))
+    out.send(wire(MsgType.SET_MOTION, 12, encode_motion([0, 0, 0, 0], [0, 0, 0, 0])))
+    out.send(wire(MsgType.SET_ENABLE, 13, encode_enable(False)))
+    out.send(wire(MsgType.SET_MOTION, 14, encode_motion([0, 0, 0, 0], [0, 0, 0, 0])))
+    out.end()
 
 
 def main() -> None:
@@ -87,6 +208,7 @@ def main() -> None:
         (MsgType.HELLO, 1, encode_hello()),
         (MsgType.HEARTBEAT, 0, b""),
         (MsgType.SET_TARGETS, 255, encode_targets([0, -1, 2**31 - 1, -(2**31)])),
+        (MsgType.SET_MOTION, 17, encode_motion([1, -1, 2**30, -(2**30)], [5_000_000, -5_000_000, 0, 123])),
         (MsgType.ACK, 7, b""),
         (MsgType.STATUS, 9, bytes(range(41))),
     ]:
@@ -112,7 +234,8 @@ def main() -> None:
     hello = wire(MsgType.HELLO, 1, encode_hello())
 
     out.start("handshake")
-    out.send(wire(MsgType.HELLO, 1, encode_hello(2)))  # unsupported protocol version
+    out.send(wire(MsgType.HELLO, 1, encode_hello(1)))  # the previous protocol version (no SET_MOTION)
+    out.send(wire(MsgType.HELLO, 4, encode_hello(3)))  # a later one
     out.send(wire(MsgType.HELLO, 2, b""))  # no version byte
     out.send(wire(MsgType.HELLO, 3, encode_hello()))
     out.end()
@@ -184,6 +307,8 @@ def main() -> None:
     out.send(wire(MsgType.GET_STATUS, 13))
     out.end()
 
+    write_motion_sessions(out, hello)
+
     out.start("random_traffic")
     fuzz = random.Random(7)
     out.send(hello)
@@ -213,6 +338,43 @@ def main() -> None:
         else:
             out.advance(fuzz.randrange(1, 260))
             out.positions()
+        seq = (seq + 1) & 0xFF
+    out.send(wire(MsgType.GET_STATUS, seq))
+    out.end()
+
+    out.start("random_motion_traffic")
+    fuzz = random.Random(11)
+    out.send(hello)
+    out.send(
+        wire(MsgType.SET_LIMITS, 2, encode_limits([3000, 5000, 500, 4000], [30000, 90000, 4000, 200000]))
+    )
+    out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
+    seq = 4
+    for _ in range(160):
+        choice = fuzz.random()
+        if choice < 0.4:
+            targets = [fuzz.randrange(-3000, 3000) for _ in range(4)]
+            velocities = [fuzz.randrange(-5_000_000, 5_000_001) for _ in range(4)]
+            out.send(wire(MsgType.SET_MOTION, seq, encode_motion(targets, velocities)))
+        elif choice < 0.5:
+            targets = [fuzz.randrange(-3000, 3000) for _ in range(4)]
+            out.send(wire(MsgType.SET_TARGETS, seq, encode_targets(targets)))
+        elif choice < 0.6:
+            out.send(wire(MsgType.GET_STATUS, seq))
+        elif choice < 0.65:
+            out.send(wire(MsgType.SET_ENABLE, seq, encode_enable(fuzz.random() < 0.8)))
+        elif choice < 0.7:
+            out.send(
+                wire(
+                    MsgType.SET_POSITION,
+                    seq,
+                    encode_set_position(fuzz.randrange(16), [fuzz.randrange(-99, 99) for _ in range(4)]),
+                )
+            )
+        else:
+            out.advance(fuzz.randrange(1, 80))
+            out.positions()
+            out.targets()
         seq = (seq + 1) & 0xFF
     out.send(wire(MsgType.GET_STATUS, seq))
     out.end()

@@ -11,6 +11,7 @@ lowercase, ``-`` for no bytes, ``#`` starts a comment:
       send <bytes fed to the device> <concatenated reply wire bytes, or ->
       advance <ms>                                    per ms: plan + step, then the watchdog check
       positions <step count of each motor>
+      targets <target of each motor, steps: a SET_MOTION's moves>
     end
 """
 
@@ -60,6 +61,9 @@ class Session:
     def positions(self) -> list[int]:
         return [channel.position for channel in self.device.channels]
 
+    def targets(self) -> list[int]:
+        return [channel.target for channel in self.device.channels]
+
 
 def check_line(tokens: list[str], session: Session | None) -> str | None:
     """Check one non-session line against the Python implementation; a message if it disagrees."""
@@ -100,7 +104,7 @@ def run_file(path: Path = VECTORS) -> tuple[int, list[str]]:
             session = None
             continue
         checked += 1
-        if kind in ("send", "advance", "positions"):
+        if kind in ("send", "advance", "positions", "targets"):
             if session is None:
                 raise ValueError(f"line {number}: {kind} outside a session")
             if kind == "send":
@@ -111,8 +115,9 @@ def run_file(path: Path = VECTORS) -> tuple[int, list[str]]:
                 session.advance(int(tokens[1]))
             else:
                 want = [int(t) for t in tokens[1:]]
-                if session.positions() != want:
-                    problem = f"session {name}: positions {session.positions()}, vector says {want}"
+                got = session.positions() if kind == "positions" else session.targets()
+                if got != want:
+                    problem = f"session {name}: {kind} {got}, vector says {want}"
         else:
             problem = check_line(tokens, session)
         if problem:
