@@ -75,7 +75,38 @@ def test_driver_moves_the_firmware_steppers_to_the_commanded_steps(launch_node, 
     )
 
     version = wait_until(lambda: driver_status(diagnostics, "firmware_version"), 10.0, "firmware version")
-    assert version == "1.0.0"
+    assert version == "1.1.0"
+
+
+def test_command_rates_move_the_firmware_steppers_along_until_the_lead_ends(launch_node, ros_node, firmware):
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    motor_state = ros_node.collect(JointState, "/wrist/motor_state")
+    commands = ros_node.publisher(TendonCommand, "/wrist/tendon_command")
+    driver = launch_node("wrist_driver", "driver_node", parameters={"port": firmware.port, "autostart": True})
+    ros_node.wait_for_node("wrist_driver", timeout=20.0, process=driver)
+    wait_until(lambda: driver_status(diagnostics, "motors_enabled") == "true", 20.0, "motors enabled")
+    lead_ms = int(driver_status(diagnostics, "motion_lead_ms"))
+    ros_node.wait_for_subscribers(commands, timeout=20.0)
+
+    names = ["tendon_1", "tendon_2", "tendon_4", "tendon_5"]
+    lengths, rates = [0.098, 0.1, 0.1, 0.1015], [-0.01, 0.004, 0.0, 0.0]  # m, m/s
+    message = TendonCommand(names=names, lengths=lengths, tensions=[2.0] * 4, length_rates=rates)
+    message.header.stamp = ros_node.node.get_clock().now().to_msg()
+    commands.publish(message)
+
+    # Each target moves along its velocity (millisteps/s) for the firmware's lead, then holds there.
+    steps = [round((0.1 - length) * STEPS_PER_METRE) for length in lengths]
+    velocities = [round(-rate * STEPS_PER_METRE * 1000) for rate in rates]
+    held = [s + int(v * lead_ms / 1_000_000) for s, v in zip(steps, velocities, strict=True)]
+    assert held != steps
+    want_angles = [s * 2 * math.pi / 1600 for s in held]
+    motor_state.wait_for(
+        predicate=lambda m: (
+            all(abs(a - b) < 1e-9 for a, b in zip(m.position, want_angles, strict=True))
+            and not any(m.velocity)
+        ),
+        timeout=20.0,
+    )
 
 
 def test_firmware_watchdog_trip_is_counted_and_recovered_by_the_driver(launch_node, ros_node, firmware):

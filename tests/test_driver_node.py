@@ -55,11 +55,13 @@ class Driver:
         assert self.transition(Transition.TRANSITION_ACTIVATE), self.process.log()
         self.probe.wait_for_subscribers(self.commands, timeout=20.0)
 
-    def send(self, lengths, tensions=None, names=None, age=0.0) -> None:
+    def send(self, lengths, tensions=None, names=None, age=0.0, length_rates=(), tension_rates=()) -> None:
         message = TendonCommand(
             names=list(names or TENDONS),
             lengths=[float(x) for x in lengths],
             tensions=[float(x) for x in (tensions if tensions is not None else [2.0] * len(lengths))],
+            length_rates=[float(x) for x in length_rates],
+            tension_rates=[float(x) for x in tension_rates],
         )
         stamp_ns = self.probe.node.get_clock().now().nanoseconds - int(age * 1e9)
         message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
@@ -101,6 +103,27 @@ def test_commands_reach_the_device_as_step_targets(driver, emulator):
     wait_until(lambda: emulator.targets.tolist() == want, 10.0, f"device targets {want}")
 
 
+def test_command_rates_move_the_targets_and_the_motors_hold_after_the_lead(driver, emulator):
+    driver.activate()
+    lengths = [0.099, 0.1, 0.1, 0.1, 0.1]
+    rates = [-0.003, 0.0, 0.0, 0.0, 0.002]  # tendon_1 shortens (reeled in), tendon_5 lengthens (paid out)
+    driver.send(lengths, length_rates=rates)
+    wait_until(lambda: driver.value("motion_lead_ms") is not None, 10.0, "the firmware's motion lead")
+    lead_ms = int(driver.value("motion_lead_ms"))
+    assert lead_ms == 50
+    steps = expected_steps([lengths[0], lengths[1], lengths[3], lengths[4]])
+    velocities = [round(-rate * STEPS_PER_METRE * 1000) for rate in (rates[0], rates[1], rates[3], rates[4])]
+    # The device moves each target along its velocity for the lead, then holds: where the motors come to rest.
+    held = [s + int(v * lead_ms / 1_000_000) for s, v in zip(steps, velocities, strict=True)]
+    wait_until(
+        lambda: emulator.positions.tolist() == held and not emulator.moving,
+        10.0,
+        f"the motors holding at {held}",
+    )
+    assert held != steps  # the velocity did move them
+    assert (driver.value("targets_sent"), driver.value("commands_feedforward_limited")) == ("1", "0")
+
+
 def test_motor_state_reports_shaft_angles_of_the_device(driver, emulator):
     driver.activate()
     driver.send([0.095, 0.1, 0.1, 0.1, 0.1])
@@ -127,6 +150,8 @@ def test_commands_while_inactive_are_refused_and_counted(driver, emulator):
         ({"lengths": [0.1] * 5, "tensions": [2.0] * 4}, "refused_size"),
         ({"lengths": [0.1, 0.1, 0.1, 0.1, 0.02]}, "refused_travel"),
         ({"lengths": [0.1] * 5, "tensions": [2.0, -1.0, 2.0, 2.0, 2.0]}, "refused_tension"),
+        ({"lengths": [0.1] * 5, "length_rates": [0.0] * 3}, "refused_size"),
+        ({"lengths": [0.1] * 5, "tension_rates": [0.0, 0.0, 0.0, 0.0, math.inf]}, "refused_not_finite"),
     ],
 )
 def test_a_bad_command_is_refused_counted_and_not_sent(driver, emulator, command, counter):

@@ -11,10 +11,21 @@ from wrist_driver.connection import (
     DeviceConnection,
     DeviceConnectionError,
 )
+from wrist_driver.device_model import DeviceConfig
 from wrist_driver.emulator import DeviceEmulator, Faults
+from wrist_driver.framing import FrameParser, encode_frame
 from wrist_driver.link import DeviceLink, NakError
 from wrist_driver.mapping import MotorMapping
-from wrist_driver.messages import StatusFlag
+from wrist_driver.messages import (
+    MsgType,
+    NakReason,
+    StatusFlag,
+    encode_enable,
+    encode_hello,
+    encode_motion,
+    encode_targets,
+)
+from wrist_driver.stepper import MOTION_LEAD_MS
 
 
 def wait_until(predicate, timeout, what, action=None):
@@ -225,3 +236,85 @@ def test_a_command_replaced_before_it_was_sent_is_counted_as_superseded(emulator
     )
     counters = connection.snapshot().counters
     assert (counters.targets_superseded, counters.targets_sent) == (1, 1)
+
+
+def exchange(port, parser, wire, timeout=2.0):
+    """Write one request's wire bytes and return the reply frame (raw: retransmissions are ours to make)."""
+    port.write(wire)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        frames = parser.feed(port.read(64))
+        if frames:
+            return frames[0]
+    raise AssertionError(f"no reply to {wire.hex()} within {timeout} s")
+
+
+def test_a_motion_counts_as_a_target_received_once_not_for_its_retransmission_or_a_refusal():
+    sim_time = [0.0]
+    with DeviceEmulator(autostep=False, clock=lambda: sim_time[0]) as emulator:
+        port = serial.Serial(emulator.port, 115200, timeout=0.005)
+        parser = FrameParser()
+        try:
+            exchange(port, parser, encode_frame(MsgType.HELLO, 1, encode_hello()))
+            refused = exchange(
+                port, parser, encode_frame(MsgType.SET_MOTION, 2, encode_motion([5] * 4, [0] * 4))
+            )
+            assert refused.body == bytes((NakReason.DISABLED,))
+            assert emulator.targets_received == 0
+            exchange(port, parser, encode_frame(MsgType.SET_ENABLE, 3, encode_enable(True)))
+            wire = encode_frame(
+                MsgType.SET_MOTION, 4, encode_motion([10, -10, 0, 0], [100_000, -100_000, 0, 0])
+            )
+            assert exchange(port, parser, wire).msg_type == MsgType.ACK
+            assert exchange(port, parser, wire).msg_type == MsgType.ACK  # answered from the cache
+            assert emulator.targets_received == 1
+            assert emulator.feedforward.tolist() == [100_000, -100_000, 0, 0]
+            wire = encode_frame(MsgType.SET_TARGETS, 5, encode_targets([1, 1, 1, 1]))
+            assert exchange(port, parser, wire).msg_type == MsgType.ACK
+            assert emulator.targets_received == 2
+            assert emulator.feedforward.tolist() == [0, 0, 0, 0]
+        finally:
+            port.close()
+
+
+def test_a_delayed_motion_takes_effect_after_the_latency_and_its_lead_starts_then():
+    sim_time = [0.0]
+    with DeviceEmulator(autostep=False, clock=lambda: sim_time[0]) as emulator:
+        emulator.target_delay = 0.005
+        device_link = DeviceLink(serial.Serial(emulator.port, 115200, timeout=0.005))
+        try:
+            device_link.hello()
+            device_link.set_enable(True)
+            device_link.set_motion([100, 0, 0, 0], [1_000_000, 0, 0, 0])  # 1 step per ms
+            assert emulator.targets_received == 1
+            emulator.step(0.004)
+            assert (emulator.targets.tolist(), emulator.feedforward.tolist()) == ([0] * 4, [0] * 4)
+            emulator.step(0.001)  # in force from the 5th ms: the target then moves at once
+            assert emulator.targets[0] == 101 and emulator.feedforward[0] == 1_000_000
+            emulator.step(0.1)
+            assert emulator.targets[0] == 100 + MOTION_LEAD_MS  # 50 ms of advance from when it took effect
+            assert emulator.feedforward[0] == 0
+        finally:
+            device_link.close()
+
+
+def test_submitted_motions_reach_the_device_with_their_velocities(emulator, connection):
+    connection.set_enabled(True)
+    connection.submit_motion([30, 0, 0, -30], [200_000, 0, 0, -200_000])
+    wait_until(lambda: emulator.targets_received == 1, 5.0, "the motion at the device", connection.service)
+    assert connection.snapshot().counters.targets_sent == 1
+    # Moving: held 50 ms x 200 steps/s = 10 steps beyond the command once the lead ran out.
+    wait_until(
+        lambda: emulator.positions.tolist() == [40, 0, 0, -40] and not emulator.moving,
+        5.0,
+        "the motors holding after the lead",
+        connection.service,
+    )
+
+
+def test_a_firmware_of_another_protocol_version_is_refused_clearly():
+    with DeviceEmulator(config=DeviceConfig(protocol_version=1)) as old:
+        connection = DeviceConnection(ConnectionSettings(port=old.port), MotorMapping())
+        with pytest.raises(DeviceConnectionError, match=r"VERSION.*protocol version 2.*flash the firmware"):
+            connection.connect()
+        connection.close()

@@ -56,3 +56,40 @@ def test_inconsistent_configuration_is_refused_with_every_reason():
     message = str(error.value)
     for fragment in ("tendon numbers 1..5", "two motors", "+1 or -1", "spool_radius"):
         assert fragment in message
+
+
+def test_spool_rates_are_the_time_derivative_of_the_spool_angles():
+    mapping = MotorMapping(tendon_compliance=3e-4, spool_radius=0.008, zero_tension=2.0)
+    lengths, tensions = np.array([0.099, 0.1, 0.101, 0.0995]), np.array([3.0, 5.0, 2.0, 8.0])
+    length_rates, tension_rates = np.array([0.002, -0.001, 0.0, 0.0005]), np.array([10.0, 0.0, -4.0, 1.5])
+    dt = 1e-6
+    numeric = (
+        mapping.spool_angles(lengths + dt * length_rates, tensions + dt * tension_rates)
+        - mapping.spool_angles(lengths, tensions)
+    ) / dt
+    assert mapping.spool_rates(length_rates, tension_rates) == pytest.approx(numeric, rel=1e-6)
+
+
+def test_a_lengthening_tendon_pays_out_and_a_rising_tension_reels_in():
+    mapping = MotorMapping(tendon_compliance=1e-4, spool_radius=0.005)
+    rates = mapping.spool_rates(np.array([0.01, 0.0, 0.0, 0.0]), np.array([0.0, 50.0, 0.0, 0.0]))
+    assert rates[0] == pytest.approx(-2.0)  # 10 mm/s out of a 5 mm spool: -2 rad/s
+    assert rates[1] == pytest.approx(1.0)  # 50 N/s x 1e-4 m/N = 5 mm/s of stretch reeled in
+    assert rates[2:].tolist() == [0.0, 0.0]
+
+
+def test_step_rates_are_millisteps_per_second_with_the_winding_direction():
+    mapping = MotorMapping(directions=(1, -1, 1, -1), microsteps_per_rev=1600)
+    rates = mapping.step_rates_for_angle_rates(np.array([2 * math.pi, 2 * math.pi, -math.pi, 1e-7]))
+    assert rates.tolist() == [1_600_000, -1_600_000, -800_000, 0]  # 1 rev/s = 1600 steps/s
+
+
+def test_step_rates_agree_with_the_step_targets_along_a_ramp():
+    """Targets n(t) and the rate ṅ come from one formula: n(t + 1 s) − n(t) = ṅ · 1 s within a step."""
+    mapping = MotorMapping(directions=(1, -1, -1, 1), zero_offset_steps=(5, -3, 0, 7), tendon_compliance=2e-5)
+    lengths, tensions = np.array([0.1, 0.098, 0.102, 0.1]), np.full(4, 3.0)
+    length_rates, tension_rates = np.array([-0.003, 0.001, 0.0, 0.002]), np.array([0.0, 20.0, -10.0, 5.0])
+    start = mapping.steps_for_angles(mapping.spool_angles(lengths, tensions))
+    later = mapping.steps_for_angles(mapping.spool_angles(lengths + length_rates, tensions + tension_rates))
+    msps = mapping.step_rates_for_angle_rates(mapping.spool_rates(length_rates, tension_rates))
+    assert np.abs((later - start) - msps / 1000.0).max() <= 1.0

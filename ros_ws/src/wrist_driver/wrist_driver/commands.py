@@ -1,31 +1,44 @@
-"""Validation of tendon commands: a command becomes step targets, or a refusal with a category and reason.
+"""Validation of tendon commands: a command becomes step targets and velocities, or a refusal with a reason.
 
 Refusal categories (each counted separately in /diagnostics; the node adds ``inactive`` and
 ``disconnected`` for commands it cannot pass on): ``stale`` (header stamp too old, in the future,
-or zero), ``size`` (names, tensions and lengths differ in length), ``names`` (unknown or repeated tendon
-names, or a motor-driven tendon missing), ``not_finite`` (NaN or infinity), ``tension`` (negative:
-tendons only pull), ``travel`` (a spool would leave its travel range).
+or zero), ``size`` (names, tensions and lengths differ in length, or length_rates / tension_rates are
+neither empty nor one per name), ``names`` (unknown or repeated tendon names, or a motor-driven tendon
+missing), ``not_finite`` (NaN or infinity in any field), ``tension`` (negative: tendons only pull),
+``travel`` (a spool would leave its travel range, at the command or where the device's extrapolation along
+the velocity takes it within its lead).
+
+The rates are the velocity feedforward (wrist_driver.mapping: θ̇ = (−l̇ + c Ṫ) / r); empty means zero, which
+makes the command a fixed target exactly as before they existed. A feedforward faster than the motors'
+``max_speed`` is limited to it (the device could not follow faster anyway; the position is unchanged): the
+command is accepted, and the decision names the motors so that the node can count it.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from wrist_driver.mapping import TENDON_NAMES, MotorMapping
+from wrist_driver.stepper import MOTION_LEAD_MS
 
 REFUSAL_CATEGORIES = ("inactive", "disconnected", "stale", "size", "names", "not_finite", "tension", "travel")
 
 
 @dataclass(frozen=True)
 class CommandDecision:
-    """The outcome for one command: step targets per motor, or a refusal (category and reason)."""
+    """The outcome for one command: per motor, step targets (steps) and their velocities (millisteps/s, for
+    SET_MOTION), or a refusal (category and reason). ``limited`` names the motors whose velocity was limited
+    to max_speed."""
 
     targets: tuple[int, ...] | None
     category: str = ""
     reason: str = ""
+    velocities: tuple[int, ...] = ()
+    limited: tuple[str, ...] = ()
 
     @property
     def accepted(self) -> bool:
@@ -37,14 +50,21 @@ def refuse(category: str, reason: str) -> CommandDecision:
 
 
 def decide(
-    names: list[str],
-    tensions: list[float],
-    lengths: list[float],
+    names: Sequence[str],
+    tensions: Sequence[float],
+    lengths: Sequence[float],
     age: float | None,
     mapping: MotorMapping,
     max_age: float,
+    length_rates: Sequence[float] = (),
+    tension_rates: Sequence[float] = (),
+    lead: float = MOTION_LEAD_MS / 1000,
 ) -> CommandDecision:
-    """Check a TendonCommand's fields; ``age`` is now − header.stamp in s (None for a zero stamp)."""
+    """Check a TendonCommand's fields; ``age`` is now − header.stamp in s (None for a zero stamp).
+
+    Lengths in m, tensions in N, their rates in m/s and N/s (empty = zero); ``lead`` (s) is how far ahead
+    the device extrapolates a target along its velocity (HELLO_REPLY's motion_lead_ms).
+    """
     if age is None:
         return refuse("stale", "header.stamp is zero; expected the time the command was computed")
     if age > max_age:
@@ -57,6 +77,12 @@ def decide(
             f"names, tensions and lengths must have equal sizes, got {len(names)}, {len(tensions)}, "
             f"{len(lengths)}",
         )
+    for field_name, rates in (("length_rates", length_rates), ("tension_rates", tension_rates)):
+        if len(rates) not in (0, len(names)):
+            return refuse(
+                "size",
+                f"{field_name} has {len(rates)} entries; expected none (= zero) or one per name ({len(names)})",
+            )
     unknown = [name for name in names if name not in TENDON_NAMES]
     if unknown:
         return refuse("names", f"unknown tendon names {unknown}; expected names among {list(TENDON_NAMES)}")
@@ -68,21 +94,53 @@ def decide(
     if missing:
         return refuse("names", f"command lacks {missing}, which motors drive (motor_tendons)")
     order = [index[name] for name in driven]
-    motor_tensions = np.array([tensions[i] for i in order], dtype=np.float64)
-    motor_lengths = np.array([lengths[i] for i in order], dtype=np.float64)
+
+    def by_motor(values: Sequence[float]) -> np.ndarray:
+        if not len(values):
+            return np.zeros(len(order))
+        return np.array([values[i] for i in order], dtype=np.float64)
+
+    fields = {
+        "tension": by_motor(tensions),
+        "length": by_motor(lengths),
+        "length_rate": by_motor(length_rates),
+        "tension_rate": by_motor(tension_rates),
+    }
     bad = [
-        f"{name} {field}={value}"
-        for name, t, length in zip(driven, motor_tensions, motor_lengths, strict=True)
-        for field, value in (("tension", t), ("length", length))
-        if not math.isfinite(value)
+        f"{name} {field}={values[m]}"
+        for m, name in enumerate(driven)
+        for field, values in fields.items()
+        if not math.isfinite(values[m])
     ]
     if bad:
         return refuse("not_finite", "non-finite values: " + ", ".join(bad))
+    motor_tensions = fields["tension"]
     negative = [f"{name} {t} N" for name, t in zip(driven, motor_tensions, strict=True) if t < 0]
     if negative:
         return refuse("tension", "negative tension (tendons only pull): " + ", ".join(negative))
-    angles = mapping.spool_angles(motor_lengths, motor_tensions)
+    angles = mapping.spool_angles(fields["length"], motor_tensions)
     violations = mapping.travel_violations(angles)
     if violations:
         return refuse("travel", "; ".join(violations))
-    return CommandDecision(tuple(int(s) for s in mapping.steps_for_angles(angles)))
+
+    velocities = mapping.step_rates_for_angle_rates(
+        mapping.spool_rates(fields["length_rate"], fields["tension_rate"])
+    )
+    limit = mapping.speed_limit_steps() * 1000  # millisteps/s
+    limited = tuple(name for name, v in zip(mapping.names, velocities, strict=True) if abs(v) > limit)
+    velocities = np.clip(velocities, -limit, limit)
+    # Where the device's extrapolation could take each spool before it holds (no newer command in time).
+    rates = np.asarray(mapping.directions) * velocities / 1000.0 / mapping.steps_per_radian
+    extrapolated = [
+        f"{name} spool angle {angle:.4f} rad moving at {rate:.4f} rad/s would leave travel "
+        f"[{mapping.travel_min:.4f}, {mapping.travel_max:.4f}] rad within the device's {lead * 1000:.0f} ms lead"
+        for name, angle, rate in zip(mapping.names, angles, rates, strict=True)
+        if not mapping.travel_min <= angle + rate * lead <= mapping.travel_max
+    ]
+    if extrapolated:
+        return refuse("travel", "; ".join(extrapolated))
+    return CommandDecision(
+        tuple(int(s) for s in mapping.steps_for_angles(angles)),
+        velocities=tuple(int(v) for v in velocities),
+        limited=limited,
+    )

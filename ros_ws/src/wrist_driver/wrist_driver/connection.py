@@ -1,8 +1,9 @@
 """The driver's device connection: open, handshake, configure, keep alive, recover. ROS-free.
 
 :class:`DeviceConnection` owns the serial port and a :class:`~wrist_driver.link.DeviceLink`. One I/O thread
-calls :meth:`service` in a loop; other threads hand it targets with :meth:`submit_targets` and read
-:meth:`snapshot`. Lifecycle transitions call :meth:`connect`, :meth:`set_enabled` and :meth:`close`.
+calls :meth:`service` in a loop; other threads hand it targets and their velocities with
+:meth:`submit_motion` (or fixed targets with :meth:`submit_targets`) and read :meth:`snapshot`. Lifecycle
+transitions call :meth:`connect`, :meth:`set_enabled` and :meth:`close`.
 
 Recovery rules: a transport error or a request unanswered after all retries marks the link DISCONNECTED and
 the port is reopened every ``reconnect_period`` until a handshake succeeds (a stable /dev/serial/by-id path
@@ -31,7 +32,7 @@ from wrist_driver.link import (
     is_not_ready,
 )
 from wrist_driver.mapping import MotorMapping
-from wrist_driver.messages import HelloReply, NakReason, Status
+from wrist_driver.messages import PROTOCOL_VERSION, BodyError, HelloReply, NakReason, Status
 
 
 class ConnectionState(enum.Enum):
@@ -127,7 +128,7 @@ class DeviceConnection:
         self._status: Status | None = None
         self._status_time: float | None = None
         self._enabled_wanted = False
-        self._pending_targets: list[int] | None = None
+        self._pending_targets: tuple[list[int], list[int]] | None = None  # (steps, millisteps/s)
         self._next_attempt = 0.0
         self._last_tx = 0.0
         self._last_uptime: int | None = None
@@ -220,13 +221,22 @@ class DeviceConnection:
                 self._on_link_error(error)
                 raise DeviceConnectionError(f"zeroing failed: {error}") from error
 
-    def submit_targets(self, targets: list[int]) -> None:
-        """Queue step targets for the I/O thread; a newer command replaces one not yet sent."""
+    def submit_motion(self, targets: list[int], velocities_msps: list[int]) -> None:
+        """Queue step targets (steps) and their velocities (millisteps/s) for the I/O thread (SET_MOTION);
+        a newer command replaces one not yet sent."""
+        if len(velocities_msps) != len(targets):
+            raise ValueError(
+                f"{len(targets)} targets but {len(velocities_msps)} velocities; expected one each"
+            )
         with self._lock:
             if self._pending_targets is not None:
                 self.counters.targets_superseded += 1
-            self._pending_targets = list(targets)
+            self._pending_targets = (list(targets), list(velocities_msps))
         self._work.set()
+
+    def submit_targets(self, targets: list[int]) -> None:
+        """Queue fixed step targets (velocity 0) for the I/O thread; a newer command replaces one not yet sent."""
+        self.submit_motion(targets, [0] * len(targets))
 
     def wait_for_work(self, timeout: float) -> None:
         """For the I/O thread between service() rounds: sleep up to ``timeout`` s, less if targets arrive."""
@@ -343,6 +353,11 @@ class DeviceConnection:
                     f"firmware reports {hello.microsteps_per_rev} microsteps/rev, microsteps_per_rev is "
                     f"{self.mapping.microsteps_per_rev} (check the DM542 DIP switches)"
                 )
+            if hello.protocol_version != PROTOCOL_VERSION:
+                problems.append(
+                    f"firmware answered with protocol version {hello.protocol_version}, the driver speaks "
+                    f"{PROTOCOL_VERSION} (flash the firmware built from the same source)"
+                )
             speed = self.mapping.speed_limit_steps()
             if speed > hello.max_step_rate:
                 problems.append(
@@ -377,6 +392,11 @@ class DeviceConnection:
                 ) from error
             except NakError as error:
                 raise DeviceConnectionError(f"firmware refused the handshake: {error}") from error
+            except BodyError as error:
+                raise DeviceConnectionError(
+                    f"firmware's handshake reply does not match protocol {PROTOCOL_VERSION}: {error} (flash the "
+                    "firmware built from the same source)"
+                ) from error
             except LinkError as error:
                 last_problem = str(error)
         raise DeviceConnectionError(
@@ -435,9 +455,9 @@ class DeviceConnection:
                     self.last_error = str(error)
                 self._next_attempt = self._clock() + self.settings.reconnect_period
 
-    def _send_targets(self, link: DeviceLink, targets: list[int]) -> None:
+    def _send_targets(self, link: DeviceLink, motion: tuple[list[int], list[int]]) -> None:
         try:
-            link.set_targets(targets)
+            link.set_motion(*motion)
             with self._lock:
                 self._last_tx = self._clock()
                 self.counters.targets_sent += 1

@@ -28,6 +28,7 @@ class Level(enum.IntEnum):
 class CommandCounters:
     received: int = 0
     accepted: int = 0
+    feedforward_limited: int = 0  # accepted, with a velocity above max_speed limited to it
     refused: dict[str, int] = field(default_factory=lambda: dict.fromkeys(REFUSAL_CATEGORIES, 0))
     last_refusal: str = ""
 
@@ -81,6 +82,7 @@ def driver_report(
             ("firmware_version", hello.firmware_version_text if hello else ""),
             ("protocol_version", str(hello.protocol_version) if hello else ""),
             ("microsteps_per_rev", str(hello.microsteps_per_rev) if hello else ""),
+            ("motion_lead_ms", str(hello.motion_lead_ms) if hello else ""),
             ("motors_enabled", str(bool(connected and status and status.enabled)).lower()),
             ("last_ack_age_s", "" if ack_age is None else f"{ack_age:.4f}"),
             ("crc_errors_host", str(snapshot.host_crc_errors)),
@@ -108,6 +110,7 @@ def driver_report(
         ("configure_failures", str(configure_failures)),
         ("commands_received", str(commands.received)),
         ("commands_accepted", str(commands.accepted)),
+        ("commands_feedforward_limited", str(commands.feedforward_limited)),
         ("commands_refused", str(commands.refused_total)),
     ]
     values += [(f"refused_{category}", str(count)) for category, count in commands.refused.items()]

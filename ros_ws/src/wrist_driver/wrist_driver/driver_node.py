@@ -1,6 +1,7 @@
 """ROS 2 lifecycle shell of the stepper driver: tendon commands in, step targets out over the serial link.
 
-Subscribes  /wrist/tendon_command (wrist_interfaces/TendonCommand).
+Subscribes  /wrist/tendon_command (wrist_interfaces/TendonCommand): lengths and tensions become step targets,
+            their rates (length_rates, tension_rates; empty = zero) the targets' velocities (SET_MOTION).
 Publishes   /wrist/motor_state (sensor_msgs/JointState of motor_1..4: shaft angle rad, rad/s; while active),
             /diagnostics (diagnostic_msgs/DiagnosticArray, in every lifecycle state).
 Lifecycle   configure: open the port and handshake (coping with the Mega's reset on open), send the limits;
@@ -48,6 +49,7 @@ from wrist_driver.connection import (
 )
 from wrist_driver.diagnostics import CommandCounters, RetryLog, driver_report
 from wrist_driver.mapping import MOTOR_NAMES, MotorMapping
+from wrist_driver.stepper import MOTION_LEAD_MS
 from wrist_interfaces.msg import TendonCommand
 
 NODE_NAME = "wrist_driver"
@@ -165,6 +167,9 @@ class DriverNode(LifecycleNode):
         self._io_thread: threading.Thread | None = None
         self._io_stop = threading.Event()
         self._published_status_time: float | None = None
+        self._motion_lead = (
+            MOTION_LEAD_MS / 1000
+        )  # s; the firmware's own, from its handshake, once configured
         self.configure_failures = 0
         self._autostart_log = RetryLog(AUTOSTART_LOG_INTERVAL)
         self._autostarting = False
@@ -215,9 +220,10 @@ class DriverNode(LifecycleNode):
         self.get_logger().info(
             f"firmware {hello.firmware_version_text} (protocol {hello.protocol_version}), "
             f"{hello.motor_count} motors, {hello.microsteps_per_rev} microsteps/rev, "
-            f"watchdog {hello.watchdog_ms} ms"
+            f"watchdog {hello.watchdog_ms} ms, motion lead {hello.motion_lead_ms} ms"
         )
         self.mapping, self.connection, self.configure_error = mapping, connection, ""
+        self._motion_lead = hello.motion_lead_ms / 1000
         self._io_stop.clear()
         self._io_thread = threading.Thread(target=self._io_loop, name="wrist-driver-io", daemon=True)
         self._io_thread.start()
@@ -370,6 +376,9 @@ class DriverNode(LifecycleNode):
             age,
             self.mapping,
             self._values["command_timeout"],
+            length_rates=list(message.length_rates),
+            tension_rates=list(message.tension_rates),
+            lead=self._motion_lead,
         )
         if not decision.accepted:
             self._refuse(
@@ -379,8 +388,15 @@ class DriverNode(LifecycleNode):
         if self.connection.snapshot().state != ConnectionState.CONNECTED:
             self._refuse("disconnected", "/wrist/tendon_command refused: device disconnected, reconnecting")
             return
-        self.connection.submit_targets(list(decision.targets))
+        self.connection.submit_motion(list(decision.targets), list(decision.velocities))
         self.commands.accepted += 1
+        if decision.limited:
+            self.commands.feedforward_limited += 1
+            self.get_logger().warning(
+                f"/wrist/tendon_command: the velocity of {', '.join(decision.limited)} exceeds max_speed "
+                f"{self.mapping.max_speed} rad/s; limited to it (counted as feedforward_limited)",
+                throttle_duration_sec=1.0,
+            )
 
     def _on_zero(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if self.connection is None:

@@ -20,11 +20,14 @@ API (the simulated rig, wrist_sim, uses exactly this)::
     emulator.targets, emulator.moving, emulator.enabled, emulator.handshaken
     emulator.watchdog_tripped, emulator.watchdog_trips, emulator.crc_errors, emulator.frames_received
     emulator.step(dt)             # autostep=False only: advance the motion by dt seconds (whole ms carried)
-    emulator.targets_received     # SET_TARGETS requests executed (retries not counted): a lockstep's "reached"
+    emulator.targets_received     # SET_TARGETS and SET_MOTION requests executed and acknowledged (retries
+                                  # answered from the cache not counted): a lockstep's "reached"
+    emulator.feedforward          # np.ndarray[int64]: each target's velocity (millisteps/s; 0 = fixed target)
     emulator.last_frame_ms        # device time (ms, on `clock`) of the last valid frame (feeds the watchdog)
     emulator.on_frames = f        # f() is called on the I/O thread after each batch of frames was handled
-    emulator.target_delay = d     # autostep=False only: received targets take effect d s (of step() time)
-                                  # later, the transport and firmware latency of a simulated rig
+    emulator.target_delay = d     # autostep=False only: received targets (with their velocities and the
+                                  # lead, which then starts) take effect d s (of step() time) later, the
+                                  # transport and firmware latency of a simulated rig
     emulator.faults = Faults(...) # garbage, drop, corrupt and late-reply probabilities (see Faults)
     emulator.inject_garbage(n)    # write n random non-frame bytes to the host now
     emulator.reset()              # firmware reset mid-run: handshake, enable and step counters lost
@@ -57,7 +60,18 @@ import numpy as np
 from wrist_driver.device_model import DeviceConfig, DeviceModel
 from wrist_driver.framing import Frame, FrameParser, encode_frame
 from wrist_driver.messages import MsgType
-from wrist_driver.stepper import PLAN_HZ
+from wrist_driver.stepper import PLAN_HZ, StepperChannel
+
+Commanded = tuple[int, int, int, int]
+"""What a request sets on a channel: target (steps), velocity (millisteps/s), target phase, lead (ms)."""
+
+
+def _commanded(channel: StepperChannel) -> Commanded:
+    return (channel.target, channel.feed_msps, channel.target_phase, channel.lead_ms)
+
+
+def _restore(channel: StepperChannel, state: Commanded) -> None:
+    channel.target, channel.feed_msps, channel.target_phase, channel.lead_ms = state
 
 
 @dataclass
@@ -119,7 +133,8 @@ class DeviceEmulator:
         self.target_delay = 0.0
         self.on_frames: Callable[[], None] | None = None  # called on the I/O thread after frames
         self._step_time = 0.0  # s of motion advanced through step(dt)
-        self._delayed_targets: list[tuple[float, list[int]]] = []  # (step time due, targets)
+        # (step time due, each channel's commanded state as the request left it)
+        self._delayed_targets: list[tuple[float, list[Commanded]]] = []
         self.targets_received = 0
         self.frames_received = 0
         self.replies_sent = 0
@@ -176,6 +191,11 @@ class DeviceEmulator:
             return np.array([c.target for c in self._device.channels], dtype=np.int64)
 
     @property
+    def feedforward(self) -> np.ndarray:
+        with self._lock:
+            return np.array([c.feed_msps for c in self._device.channels], dtype=np.int64)
+
+    @property
     def velocities(self) -> np.ndarray:
         with self._lock:
             return np.array([c.velocity for c in self._device.channels], dtype=np.int64)
@@ -187,9 +207,9 @@ class DeviceEmulator:
 
     @property
     def moving(self) -> bool:
-        """True while any motor has a speed or has not reached its target."""
+        """True while any motor has a speed, has not reached its target or has a moving target."""
         with self._lock:
-            return any(c.velocity_msps != 0 or c.target != c.position for c in self._device.channels)
+            return any(c.moving for c in self._device.channels)
 
     @property
     def enabled(self) -> bool:
@@ -240,9 +260,9 @@ class DeviceEmulator:
             for _ in range(ticks):
                 self._step_time += 1.0 / PLAN_HZ
                 while self._delayed_targets and self._delayed_targets[0][0] <= self._step_time + 1e-9:
-                    _, targets = self._delayed_targets.pop(0)
-                    for channel, target in zip(self._device.channels, targets, strict=True):
-                        channel.target = target
+                    _, commanded = self._delayed_targets.pop(0)
+                    for channel, state in zip(self._device.channels, commanded, strict=True):
+                        _restore(channel, state)
                 self._device.plan_tick()
             self._device.check_watchdog(self._now_ms())
 
@@ -259,6 +279,7 @@ class DeviceEmulator:
             self._device = DeviceModel(self._config, boot_ms=self._now_ms())
             self._parser = FrameParser()
             self._pending.clear()
+            self._delayed_targets.clear()  # received by the firmware that was reset: lost with it
             self._boot_until = self._clock() + self._boot_delay
             self.resets += 1
 
@@ -352,20 +373,21 @@ class DeviceEmulator:
                 self._reply(self._handle(frame))
 
     def _handle(self, frame: Frame) -> Frame:
-        """The device's answer to one frame; counts new SET_TARGETS and delays their effect by target_delay."""
+        """The device's answer to one frame; counts new targets (SET_TARGETS, SET_MOTION) and delays their
+        effect by target_delay."""
         device = self._device
-        new_targets = frame.msg_type == MsgType.SET_TARGETS and device.last_request != (
+        new_targets = frame.msg_type in (MsgType.SET_TARGETS, MsgType.SET_MOTION) and device.last_request != (
             frame.msg_type,
             frame.seq,
         )
-        before = [c.target for c in device.channels]
+        before = [_commanded(c) for c in device.channels]
         reply = device.handle(frame, self._now_ms())
         if new_targets and reply.msg_type == MsgType.ACK:
             self.targets_received += 1
             if self.target_delay > 0.0 and not self._autostep:
-                after = [c.target for c in device.channels]
-                for channel, target in zip(device.channels, before, strict=True):
-                    channel.target = target
+                after = [_commanded(c) for c in device.channels]
+                for channel, state in zip(device.channels, before, strict=True):
+                    _restore(channel, state)
                 self._delayed_targets.append((self._step_time + self.target_delay, after))
         return reply
 

@@ -26,6 +26,7 @@ from wrist_driver.messages import (
     encode_enable,
     encode_hello,
     encode_limits,
+    encode_motion,
     encode_set_position,
     encode_targets,
 )
@@ -182,6 +183,10 @@ class DeviceLink:
 
     def set_targets(self, targets: list[int]) -> None:
         self.request(MsgType.SET_TARGETS, encode_targets(targets))
+
+    def set_motion(self, targets: list[int], velocities_msps: list[int]) -> None:
+        """Targets (steps) moving at these velocities (millisteps/s) until the device's motion lead ends."""
+        self.request(MsgType.SET_MOTION, encode_motion(targets, velocities_msps))
 
     def set_position(self, mask: int, positions: list[int]) -> None:
         self.request(MsgType.SET_POSITION, encode_set_position(mask, positions))

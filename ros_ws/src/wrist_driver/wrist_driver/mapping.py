@@ -9,6 +9,14 @@ the geometric length l at tension T the spool must have wound in
     θ  = Δs / r                            (spool and shaft angle, rad)
     n  = n₀ + σ · round(θ · N / 2π)        (microsteps; σ = ±1 the winding direction, N microsteps/rev)
 
+The velocity feedforward of a streamed trajectory is the time derivative of the same formula, for the rates
+l̇ (m/s) and Ṫ (N/s) of the commanded length and tension:
+
+    θ̇  = (−l̇ + c Ṫ) / r                    (rad/s)
+    ṅ  = σ · θ̇ · N / 2π                     (steps/s; SET_MOTION carries it in millisteps/s)
+
+so a tendon getting longer pays cable out, and a rising tension reels its extra stretch in.
+
 Travel is limited to θ_min ≤ θ ≤ θ_max; commands beyond it are refused, not clipped, so the controller learns
 of them. Speed and acceleration limits (rad/s, rad/s²) become steps/s and steps/s² for the firmware.
 """
@@ -97,6 +105,19 @@ class MotorMapping:
             tensions - self.zero_tension
         )
         return reeled_in / self.spool_radius
+
+    def spool_rates(self, length_rates: np.ndarray, tension_rates: np.ndarray) -> np.ndarray:
+        """θ̇ = (−l̇ + c Ṫ) / r (rad/s) from length rates (m/s) and tension rates (N/s); ordered by motor."""
+        return (
+            -np.asarray(length_rates, dtype=np.float64)
+            + self.tendon_compliance * np.asarray(tension_rates, dtype=np.float64)
+        ) / self.spool_radius
+
+    def step_rates_for_angle_rates(self, rates: np.ndarray) -> np.ndarray:
+        """ṅ = σ θ̇ N / 2π in millisteps/s, rounded to the nearest integer: SET_MOTION's velocity unit."""
+        return np.asarray(self.directions, dtype=np.int64) * np.rint(
+            np.asarray(rates, dtype=np.float64) * self.steps_per_radian * 1000.0
+        ).astype(np.int64)
 
     def steps_for_angles(self, angles: np.ndarray) -> np.ndarray:
         """n = n₀ + σ round(θ N / 2π) (microsteps)."""
