@@ -1,15 +1,17 @@
 """Benchmark of the wrist stepper serial link: command-to-ACK latency and the maximum sustained command rate.
 
-Link level (wrist_driver.link.DeviceLink, stop-and-wait, one SET_TARGETS per round trip, over a pty):
+Link level (wrist_driver.link.DeviceLink, stop-and-wait, one SET_MOTION per round trip, over a pty: the
+driver's command frame since protocol 2, targets and velocities, 38 bytes on the wire):
   - against the Python device emulator (the simulated rig's firmware),
   - against the host build of the C++ firmware core (firmware/build-host/wrist_fw_host --pty),
   - against the emulator with 5 % of replies dropped (the cost of retries).
 Simulated Mega (unless simavr or the AVR toolchain is missing): the real wrist_fw.elf in simavr at 16 MHz,
-bytes at 115200 Bd on USART0: SET_TARGETS → ACK latency in simulated time (first request byte sent to the
-ACK's last byte received; the USB bridge of a real board is not modelled) while all four motors run at full
-speed, and the step interrupt's cycles per tick.
+bytes at 115200 Bd on USART0: SET_MOTION and (for comparison) SET_TARGETS → ACK latency in simulated time
+(first request byte sent to the ACK's last byte received; the USB bridge of a real board is not modelled)
+while all four motors run at full speed, the step interrupt's cycles per tick, and the driver's own schedule
+at 100 Hz (a SET_MOTION every 10 ms and a GET_STATUS every 20 ms): the share of the link it keeps busy.
 Node level (unless --no-ros): the driver_node process against the emulator: latency from publishing a
-TendonCommand to the new step targets arriving in the device, and the sustained rate of SET_TARGETS the
+TendonCommand to the new step targets arriving in the device, and the sustained rate of SET_MOTION the
 node delivers when commands are published faster than it can send them (it keeps only the newest).
 
     python bench/bench_driver.py [--commands N] [--seconds S] [--no-ros]
@@ -48,6 +50,7 @@ from wrist_driver.messages import (  # noqa: E402
     encode_enable,
     encode_hello,
     encode_limits,
+    encode_motion,
     encode_targets,
 )
 
@@ -62,8 +65,13 @@ def percentiles(samples_s: list[float]) -> dict[str, float]:
     }
 
 
+def motion_body(i: int) -> bytes:
+    """A SET_MOTION body that changes with i: targets (steps) and velocities (millisteps/s) of both signs."""
+    return encode_motion([i % 1000, -(i % 1000), i % 37, 0], [1_000_000, -250_000, 3_000 * (i % 7), 0])
+
+
 def link_figures(port: str, commands: int, seconds: float) -> dict:
-    """Latency of SET_TARGETS → ACK over `commands` requests, then back-to-back requests for `seconds`."""
+    """Latency of SET_MOTION → ACK over `commands` requests, then back-to-back requests for `seconds`."""
     link = DeviceLink(serial.Serial(port, 115200, timeout=0.002), reply_timeout=0.05, max_retries=5)
     try:
         hello = link.hello()
@@ -71,18 +79,18 @@ def link_figures(port: str, commands: int, seconds: float) -> dict:
         link.set_enable(True)
         latencies = []
         for i in range(commands):
-            body = encode_targets([i % 1000, -(i % 1000), i % 37, 0])
+            body = motion_body(i)
             started = time.perf_counter()
-            link.request(MsgType.SET_TARGETS, body)
+            link.request(MsgType.SET_MOTION, body)
             latencies.append(time.perf_counter() - started)
         sent = 0
         started = time.perf_counter()
         while time.perf_counter() - started < seconds:
-            link.request(MsgType.SET_TARGETS, encode_targets([sent % 500, 0, 0, 0]))
+            link.request(MsgType.SET_MOTION, motion_body(sent))
             sent += 1
         elapsed = time.perf_counter() - started
         return {
-            "set_targets_to_ack": percentiles(latencies),
+            "set_motion_to_ack": percentiles(latencies),
             "sustained_commands_per_s": sent / elapsed,
             "retries": link.stats.retries,
             "timeouts": link.stats.timeouts,
@@ -91,43 +99,88 @@ def link_figures(port: str, commands: int, seconds: float) -> dict:
         link.close()
 
 
+AVR_SETUP = [
+    (10.0, encode_frame(MsgType.HELLO, 1, encode_hello())),
+    (20.0, encode_frame(MsgType.SET_LIMITS, 2, encode_limits([5000] * 4, [200_000] * 4))),
+    (30.0, encode_frame(MsgType.SET_ENABLE, 3, encode_enable(True))),
+]
+
+
+def avr_latencies(requests: list[tuple[float, bytes]], workdir: Path):
+    """Run the simulated Mega on AVR_SETUP + requests (ms, wire); each request's latency to its reply (s)."""
+    run = run_avr(AVR_SETUP + requests, 20, workdir)
+    parser = FrameParser()
+    replies = [(time_us / 1e6, frame) for time_us, data in run.frames for frame in parser.feed(data)]
+    replies = replies[len(AVR_SETUP) :]  # then one reply per request, in order
+    wanted = [MsgType.STATUS if wire[1] == MsgType.GET_STATUS else MsgType.ACK for _, wire in requests]
+    if [frame.msg_type for _, frame in replies] != wanted:
+        raise RuntimeError(
+            f"simulated Mega: expected {len(wanted)} replies, got {[f.msg_type for _, f in replies]}"
+        )
+    return run, [reply_at - at / 1000.0 for (reply_at, _), (at, _) in zip(replies, requests, strict=True)]
+
+
 def avr_figures(commands: int, workdir: Path) -> dict | None:
-    """SET_TARGETS every 5 ms to the simulated Mega while its motors run at 5000 steps/s; None if unavailable."""
+    """SET_MOTION (and SET_TARGETS) every 5 ms to the simulated Mega while its motors run at 5000 steps/s, and
+    the driver's 100 Hz schedule; None if simavr or the AVR toolchain is unavailable."""
     import pytest
 
-    requests = [
-        (10.0, encode_frame(MsgType.HELLO, 1, encode_hello())),
-        (20.0, encode_frame(MsgType.SET_LIMITS, 2, encode_limits([5000] * 4, [200_000] * 4))),
-        (30.0, encode_frame(MsgType.SET_ENABLE, 3, encode_enable(True))),
-    ]
-    timed = []
-    for i in range(commands):
-        sign = 1 if (i // 100) % 2 == 0 else -1  # reverse now and then: direction changes cost the ISR most
-        at = 40.0 + 5.0 * i
-        body = encode_targets([sign * 100_000, -sign * 100_000, sign * 100_000, -sign * 100_000])
-        timed.append(at)
-        requests.append((at, encode_frame(MsgType.SET_TARGETS, (4 + i) & 0xFF, body)))
+    def at_full_speed(msg_type: MsgType) -> list[tuple[float, bytes]]:
+        requests = []
+        for i in range(commands):
+            sign = (
+                1 if (i // 100) % 2 == 0 else -1
+            )  # reverse now and then: direction changes cost the ISR most
+            targets = [sign * 100_000, -sign * 100_000, sign * 100_000, -sign * 100_000]
+            body = (
+                encode_motion(targets, [sign * 5_000_000, -sign * 5_000_000] * 2)
+                if msg_type == MsgType.SET_MOTION
+                else encode_targets(targets)
+            )
+            requests.append((40.0 + 5.0 * i, encode_frame(msg_type, (4 + i) & 0xFF, body)))
+        return requests
+
     try:
-        run = run_avr(requests, 20, workdir)
+        run, motion = avr_latencies(at_full_speed(MsgType.SET_MOTION), workdir)
     except pytest.skip.Exception as skipped:
         print(f"simulated Mega skipped: {skipped}")
         return None
-    parser = FrameParser()
-    replies = [(time_us / 1e6, frame) for time_us, data in run.frames for frame in parser.feed(data)]
-    replies = replies[3:]  # HELLO, SET_LIMITS and SET_ENABLE; then one ACK per SET_TARGETS, in order
-    if len(replies) != commands or any(frame.msg_type != MsgType.ACK for _, frame in replies):
-        raise RuntimeError(
-            f"simulated Mega: expected {commands} ACKs, got {[f.msg_type for _, f in replies]}"
-        )
-    acks = [at for at, _ in replies]
-    latencies = [ack - at / 1000.0 for ack, at in zip(acks, timed, strict=True)]
+    fixed_run, targets = avr_latencies(at_full_speed(MsgType.SET_TARGETS), workdir)
+    # The driver at 100 Hz: a command every 10 ms, a status poll every 20 ms in between (stop-and-wait).
+    schedule, target = [], 0
+    for i in range(commands):
+        at = 40.0 + 10.0 * i
+        velocity = 400_000 if (i // 50) % 2 == 0 else -400_000  # a triangle: 4 steps per 10 ms, to and fro
+        body = encode_motion([target] * 4, [velocity] * 4)
+        target += velocity // 100_000
+        schedule.append((at, encode_frame(MsgType.SET_MOTION, (4 + 2 * i) & 0xFF, body)))
+        if i % 2 == 0:
+            schedule.append((at + 5.0, encode_frame(MsgType.GET_STATUS, (5 + 2 * i) & 0xFF)))
+    _, driven = avr_latencies(schedule, workdir)
+    polls = [
+        latency for latency, (_, wire) in zip(driven, schedule, strict=True) if wire[1] == MsgType.GET_STATUS
+    ]
+    command_time = (sum(driven) - sum(polls)) / commands  # s of link per command, wire both ways included
+    poll_time = sum(polls) / len(polls)
+    busy = 100 * command_time + 50 * poll_time  # share of each second the link is in a request at 100 Hz
     return {
-        "set_targets_to_ack": percentiles(latencies),
-        "stop_and_wait_ceiling_commands_per_s": 1.0 / float(np.median(latencies)),
-        "acks": len(acks),
+        "set_motion_to_ack": percentiles(motion),
+        "set_targets_to_ack": percentiles(targets),
+        "stop_and_wait_ceiling_commands_per_s": 1.0 / float(np.median(motion)),
+        "at_100_hz_with_status_every_20_ms": {
+            "request_to_reply": percentiles(driven),
+            "set_motion_mean_ms": 1000 * command_time,
+            "get_status_mean_ms": 1000 * poll_time,
+            "link_busy_share": busy,
+            # the command rate that would fill the link, status polls at 50 Hz still served
+            "commands_per_s_fitting_with_status_polls": (1.0 - 50 * poll_time) / command_time,
+        },
+        "acks": len(motion),
         "isr_mean_cycles": run.isr_mean_cycles,
         "isr_max_cycles": run.isr_max_cycles,
         "isr_cpu_share": run.isr_busy,
+        "set_targets_run_isr_mean_cycles": fixed_run.isr_mean_cycles,
+        "set_targets_run_isr_max_cycles": fixed_run.isr_max_cycles,
         "tick_cycles": 16_000_000 // 10_000,
     }
 
@@ -226,7 +279,7 @@ def node_figures(commands: int, seconds: float) -> dict:
             "command_to_device": percentiles(latencies),
             "published_per_s": published / elapsed,
             "received_commands_per_s": received / elapsed,
-            "delivered_set_targets_per_s": delivered / elapsed,
+            "delivered_set_motion_per_s": delivered / elapsed,
         }
     finally:
         process.send_signal(2)
@@ -269,26 +322,40 @@ def main() -> None:
     )
     for key in ("emulator", "emulator_5pct_dropped_replies", "firmware_core_host"):
         figures = results[key]
-        lat = figures["set_targets_to_ack"]
+        lat = figures["set_motion_to_ack"]
         print(
             f"{key:34} {lat['median_ms']:10.3f} {lat['p95_ms']:8.3f} {lat['p99_ms']:8.3f} {lat['max_ms']:8.2f} "
             f"{figures['sustained_commands_per_s']:9.0f} {figures['retries']:8d}"
         )
     if "simulated_mega" in results:
         avr = results["simulated_mega"]
-        lat = avr["set_targets_to_ack"]
+        lat = avr["set_motion_to_ack"]
         print(
             f"{'simulated Mega (simavr, 115200 Bd)':34} {lat['median_ms']:10.3f} {lat['p95_ms']:8.3f} "
             f"{lat['p99_ms']:8.3f} {lat['max_ms']:8.2f} {avr['stop_and_wait_ceiling_commands_per_s']:9.0f}"
             f"   (ceiling 1/median; step ISR mean {avr['isr_mean_cycles']:.0f}, max {avr['isr_max_cycles']} of "
             f"{avr['tick_cycles']} cycles, {100 * avr['isr_cpu_share']:.1f} % CPU)"
         )
+        lat = avr["set_targets_to_ack"]
+        print(
+            f"{'  the same with SET_TARGETS':34} {lat['median_ms']:10.3f} {lat['p95_ms']:8.3f} "
+            f"{lat['p99_ms']:8.3f} {lat['max_ms']:8.2f} {1.0 / (lat['median_ms'] / 1000):9.0f}"
+            f"   (step ISR mean {avr['set_targets_run_isr_mean_cycles']:.0f}, "
+            f"max {avr['set_targets_run_isr_max_cycles']} cycles)"
+        )
+        driven = avr["at_100_hz_with_status_every_20_ms"]
+        lat = driven["request_to_reply"]
+        print(
+            f"{'  100 Hz SET_MOTION + 50 Hz STATUS':34} {lat['median_ms']:10.3f} {lat['p95_ms']:8.3f} "
+            f"{lat['p99_ms']:8.3f} {lat['max_ms']:8.2f} {driven['commands_per_s_fitting_with_status_polls']:9.0f}"
+            f"   (link busy {100 * driven['link_busy_share']:.0f} % at 100 Hz; cmd/s: where it would be full)"
+        )
     if "driver_node_emulator" in results:
         node = results["driver_node_emulator"]
         lat = node["command_to_device"]
         print(
             f"{'driver_node (topic -> device)':34} {lat['median_ms']:10.3f} {lat['p95_ms']:8.3f} "
-            f"{lat['p99_ms']:8.3f} {lat['max_ms']:8.2f} {node['delivered_set_targets_per_s']:9.0f}"
+            f"{lat['p99_ms']:8.3f} {lat['max_ms']:8.2f} {node['delivered_set_motion_per_s']:9.0f}"
             f"   (published {node['published_per_s']:.0f}/s, node received {node['received_commands_per_s']:.0f}/s)"
         )
     out = ROOT / "results" / "bench" / "driver.json"
