@@ -401,9 +401,13 @@ def assert_clean_exit(driver):
 def test_sigint_mid_motion_exits_0_without_a_traceback_and_disables_the_motors(
     stoppable_launch, ros_node, emulator, round_
 ):
-    driver = Driver(stoppable_launch, ros_node, emulator.port, status_period=0.002, diagnostics_period=0.05)
+    # At 0.5 rad/s the 1.67 rad moves take 3.3 s: still moving after the 20-50 status messages waited for,
+    # however loaded the machine (at the YAML's 4 pi rad/s they took 0.23 s, which a loaded run outlasted).
+    driver = Driver(
+        stoppable_launch, ros_node, emulator.port, status_period=0.002, diagnostics_period=0.05, max_speed=0.5
+    )
     driver.activate()
-    driver.send([0.09, 0.11, 0.1, 0.09, 0.11])  # about a second of motion at the speed limit
+    driver.send([0.09, 0.11, 0.1, 0.09, 0.11])
     wait_until(lambda: emulator.moving, 10.0, "the motors moving")
     driver.motor_state.wait_for(count=20 + 30 * round_, timeout=10.0)
     assert emulator.moving and emulator.enabled
