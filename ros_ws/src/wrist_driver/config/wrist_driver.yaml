@@ -67,6 +67,8 @@ wrist_driver:
     travel_min: -9.42477796
     travel_max: 9.42477796
     # [configure] Shaft speed limit (rad/s): 2 rev/s, where a 0.35 N m stepper still has most of its torque.
+    # A command's velocity feedforward (its length_rates / tension_rates) beyond it is limited to it and
+    # counted (commands_feedforward_limited in /diagnostics), not refused.
     max_speed: 12.5663706
     # [configure] Shaft acceleration limit (rad/s^2).
     max_acceleration: 125.663706
