@@ -79,8 +79,9 @@ class ModelAdaptation:
     def estimate(self) -> Estimate:
         return Estimate(float(self.theta[0]), float(self.theta[1]), self.covariance.copy(), self.samples)
 
-    def dynamics(self, q: np.ndarray, qd: np.ndarray, tensions: np.ndarray):
-        """(M̂, Ĉ + D̂, K̂, F̂, B, K₀ q, G) at (q, q̇) under the current estimate (module docstring)."""
+    def dynamics(self, q: np.ndarray, qd: np.ndarray, tensions: np.ndarray, with_nominal_mass: bool = False):
+        """(M̂, Ĉ + D̂, K̂, F̂, B, K₀ q, G, F₀) at (q, q̇) under the current estimate (module docstring), and M₀
+        last if ``with_nominal_mass``."""
         scale, payload = self.theta
         nominal = self.nominal.dynamics(q, qd, tensions)
         loaded = self.loaded.dynamics(q, qd, tensions)
@@ -88,16 +89,9 @@ class ModelAdaptation:
         coriolis = nominal.C + payload * (loaded.C - nominal.C)
         weight = loaded.F - nominal.F  # G: generalized force of 1 kg at the hand
         force = nominal.F + payload * weight
-        return (
-            mass,
-            coriolis + scale * nominal.D,
-            scale * nominal.K,
-            force,
-            nominal.B,
-            nominal.K @ q,
-            weight,
-            nominal.F,
-        )
+        damping = coriolis + scale * nominal.D
+        result = (mass, damping, scale * nominal.K, force, nominal.B, nominal.K @ q, weight, nominal.F)
+        return (*result, nominal.M) if with_nominal_mass else result
 
     def update(
         self,

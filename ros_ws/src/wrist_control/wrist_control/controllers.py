@@ -171,19 +171,28 @@ class ComputedTorqueController:
         )
 
     def _dynamics(self, q: np.ndarray, qd: np.ndarray):
-        """(M, C + D, K, F, B) of the law's model: the nominal one, or the adapted one."""
+        """(M, M of the feedback, C + D, K, F, B) of the law's model: the nominal one, or the adapted one.
+
+        With adaptation the feedback acts through κ̂ M₀, not M̂: the loop closes through the tendons' stretch
+        at a bandwidth below the wrist's own, where a force moves the angles by the compliance (∝ 1/κ), not by
+        M⁻¹. Scaled by κ̂ the loop's gain stays what it was tuned for; through M̂ (a payload makes it heavier)
+        it grew as the rig grew softer, and the mismatched rig rang at 6-10 °/s in its holds.
+        """
         if self.adaptation is not None:
-            return self.adaptation.dynamics(q, qd, self.targets.undriven_tensions)[:5]
+            mass, damping, stiffness, force, tendon_map, *_, nominal = self.adaptation.dynamics(
+                q, qd, self.targets.undriven_tensions, with_nominal_mass=True
+            )
+            return mass, self.adaptation.theta[0] * nominal, damping, stiffness, force, tendon_map
         d = self.targets.model.dynamics(q, qd, self.targets.undriven_tensions)
-        return d.M, d.C + d.D, d.K, d.F, d.B
+        return d.M, d.M, d.C + d.D, d.K, d.F, d.B
 
     def _targets(self, desired: tuple, feedback: np.ndarray):
         """Eq. 20 at the desired state with the feedback ``feedback``: tensions, lengths, τ, saturation."""
         q_d, qd_d, qdd_d = (self.targets.shape.coordinates(x) for x in desired)
-        mass, damping, stiffness, force, tendon_map = self._dynamics(q_d, qd_d)
+        mass, feedback_mass, damping, stiffness, force, tendon_map = self._dynamics(q_d, qd_d)
         # The undriven tendons' pull is known: take it off what the driven ones must produce.
         passive = tendon_map @ self.targets.undriven_tensions
-        tau = mass @ (qdd_d + feedback) + damping @ qd_d + stiffness @ q_d - force - passive
+        tau = mass @ qdd_d + feedback_mass @ feedback + damping @ qd_d + stiffness @ q_d - force - passive
         driven = tendon_map[:, self.targets.actuated]
         allocation = self.targets.allocator.allocate(driven, tau, residual_weight=self.angle_weight)
         unbalanced = driven @ allocation.tensions - tau
@@ -207,9 +216,10 @@ class ComputedTorqueController:
         """Feed one quasi-static tick to the estimate; move what it now explains out of the integral."""
         q_d = self.targets.shape.coordinates(angles)
         adaptation = self.adaptation
-        mass, _, _, _, tendon_map, spring_force, weight, nominal_force = adaptation.dynamics(
-            q_d, np.zeros_like(q_d), self.targets.undriven_tensions
+        _, _, _, _, tendon_map, spring_force, weight, nominal_force, nominal_mass = adaptation.dynamics(
+            q_d, np.zeros_like(q_d), self.targets.undriven_tensions, with_nominal_mass=True
         )
+        mass = adaptation.theta[0] * nominal_mass
         # τ is the driven tendons' share; the rig's balance is against the undriven ones' pull as well.
         applied = applied + tendon_map @ self.targets.undriven_tensions
         change = adaptation.update(applied, spring_force, weight, nominal_force, dt)
