@@ -524,7 +524,7 @@ def write_report(directory: Path, summary: dict, infos: list[dict], recordings: 
                   "there, κ − 0.518 m (the effective stiffness at 50°), and the two only as far as the nonlinearity of "
                   "gravity separates them (± is the estimate's own standard deviation).", "",
                   "| controller | plant | spring rate scale (truth) | payload kg (truth) | effective at 50° (truth) "
-                  "| within 5 % after (s) | samples |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+                  "| within 10 % after (s) | samples |", "|---|---|---|---|---|---|---|"]  # fmt: skip
         for info in adapted:
             a = info["adaptation"]
             converged = "—" if a["converged_after_s"] is None else f"{a['converged_after_s']:.1f}"

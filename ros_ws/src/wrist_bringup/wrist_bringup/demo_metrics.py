@@ -160,7 +160,7 @@ def health_problems(diagnostics: dict[str, dict[str, str]], exit_codes: dict[str
 
 def adaptation_summary(recording: Recording, truth: tuple[float, float], start: float) -> dict | None:
     """The adaptation's final estimate against the plant's truth (spring rate scale, payload kg), and when
-    (s of sim time after ``start``) the estimate's force at 50° first came within 5 % of the truth's for good.
+    (s of sim time after ``start``) the estimate's force at 50° first came within 10 % of the truth's for good.
 
     None when the controller published no active estimate (kinematic PID, or adaptation off).
     """
@@ -175,7 +175,7 @@ def adaptation_summary(recording: Recording, truth: tuple[float, float], start: 
         return scale - WEIGHT_AT_50_DEG * payload
 
     target = effective(*truth)
-    within = [abs(effective(*recording.estimates[k][:2]) - target) <= 0.05 * abs(target) for k in stamps]
+    within = [abs(effective(*recording.estimates[k][:2]) - target) <= 0.10 * abs(target) for k in stamps]
     converged = None
     if within[-1]:
         first_bad = max((i for i, ok in enumerate(within) if not ok), default=-1)

@@ -10,13 +10,14 @@ wrist_controller:
     # Wrist model YAML (wrist_model's format); empty = wrist_model's default config/wrist.yaml.
     wrist_config: ""
     # Computed torque gains: K_P (1/s^2), K_I (1/s^3), K_D (1/s). K_I = 0 is the paper's pure PD law.
-    # Tuned by particle swarm (wrist-tune --mode computed_torque --feedback tracker --particles 6
-    # --iterations 5 --motions flexion,ulnar) with the tracker's noise and 50 ms latency in the loop: the
-    # latency makes large K_P and K_D ring through the elastic tendons, so the feedforward of eq. 20 and the
-    # integral do the work (bench/control.md).
+    # Chosen through the whole simulated graph (make demo's study, computed torque, nominal and mismatch,
+    # BENCHMARKS.md): with the feedforward of eq. 20, the streamed velocity feedforward and the adaptation
+    # doing the tracking, the feedback only corrects what is left, and every bit of it carries the camera's
+    # noise: K_D = 0 (the tracker's rate is its noisiest output: rate RMSE 0.81 -> 0.35 deg/s), K_I 1000
+    # (2000 gives 0.42 deg/s; 500 leaves the mismatched rig's holds unconverged, 0.3-0.6 deg).
     kp: [10.0, 10.0]
-    ki: [2000.0, 2000.0]
-    kd: [4.0, 4.0]
+    ki: [1000.0, 1000.0]
+    kd: [0.0, 0.0]
     # Kinematic PID gains (dimensionless, 1/s, s): corrections of the reference angles. Chosen as the fastest
     # that stays stable with the tracker's latency (K_P 0.3 or more rings; PSO runs that ignored the latency
     # picked gains that oscillate on the simulated rig).
@@ -24,9 +25,10 @@ wrist_controller:
     pid_ki: [5.0, 5.0]
     pid_kd: [0.0, 0.0]
     # Anti-windup: bounds of the error integrals (rad*s) of the computed-torque law and of the kinematic PID.
-    # The PID's integral must reach the angle correction that stretches the tendons to the holding tension
-    # (about 0.3 rad at 50 deg), hence its larger bound.
-    integral_limit: 0.1
+    # K_I x integral_limit (200 rad/s^2) must reach what the mismatched rig needs before the adaptation has
+    # learnt it. The PID's integral must reach the angle correction that stretches the tendons to the holding
+    # tension (about 0.3 rad at 50 deg), hence its larger bound.
+    integral_limit: 0.2
     pid_integral_limit: 0.3
     # Tension bounds (N). The lower one is the pretension that keeps the tendons taut; the upper one is the
     # motor torque over the spool radius (0.35 N*m / 8 mm = 43.75 N), with a margin.
@@ -41,8 +43,9 @@ wrist_controller:
     # from the force balance wherever the wrist holds still, fed to the law's model; forgetting time (s).
     adaptation: true
     adaptation_memory: 30.0
-    # Carry each joint state from its stamp (the camera image's) to the control instant along its measured rate:
-    # compensates the camera period and the tracking latency (~50 ms), which otherwise erode the loop's phase.
-    predict_feedback: true
+    # Carry each joint state from its stamp (the camera image's, 50-83 ms old) to the control instant:
+    # "desired" along the desired motion (the tracking error at the image carried unchanged), "measured"
+    # along its own measured rate (the tracker's rate is noisy), "none".
+    feedback_prediction: desired
     # Feedback older than this (s) puts the controller on hold: it repeats its last command, reports WARN.
     feedback_timeout: 0.25

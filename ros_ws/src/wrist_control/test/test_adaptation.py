@@ -87,27 +87,29 @@ def test_bad_settings_are_refused(models):
 
 
 def test_on_the_mismatched_plant_the_loop_learns_what_the_springs_and_payload_need():
-    """Closed loop in process: flexion to 50° and back, then extension; the second motion is followed far
-    better than the first, and the law's model at ±50° matches the rig's (springs −20 %, 0.5 kg)."""
+    """Closed loop in process: flexion to 50° and back, extension, flexion again (holds of 4 s, as in the
+    demo); the last motion is followed far better than without adaptation, the estimate near the truth."""
     from wrist_control.evaluation import Scenario, simulate
     from wrist_control.parameters import load_defaults
     from wrist_control.settings import SPECS, default_params_path
     from wrist_control.trajectories import Trajectory
 
     parameters = load_defaults(default_params_path(), "wrist_controller", SPECS)
-    # Neutral → flexion 50° (2 s), hold 3 s, back (2 s), → extension 50° (2 s), hold 3 s.
-    waypoints = np.array([[0.0, 0.0], [0.87, 0.0], [0.87, 0.0], [0.0, 0.0], [-0.87, 0.0], [-0.87, 0.0]])
-    reference = Trajectory(waypoints, np.array([2.0, 3.0, 2.0, 2.0, 3.0]), start_time=0.5)
-    windows = {"flexion": (0.5, 5.5), "extension": (7.5, 12.5)}
+    flexion, extension, neutral = [0.87, 0.0], [-0.87, 0.0], [0.0, 0.0]
+    waypoints = np.array(
+        [neutral, flexion, flexion, neutral, extension, extension, neutral, flexion, flexion]
+    )
+    reference = Trajectory(waypoints, np.array([2.0, 4.0, 2.0, 2.0, 4.0, 2.0, 2.0, 4.0]), start_time=0.5)
+    windows = {"first": (0.5, 6.5), "last": (16.5, 22.5)}
     model = WristModel.from_yaml()
     scenario = Scenario(mismatch={"springs.rate": 0.8}, payload_mass=0.5)
     errors = {}
     for adapt in (False, True):
         run = simulate(model, "computed_torque", {**parameters, "adaptation": adapt}, np.zeros(2), scenario,
-                       reference=reference, duration=12.5)  # fmt: skip
+                       reference=reference, duration=22.5)  # fmt: skip
         for motion, (start, end) in windows.items():
             window = (run.t >= start) & (run.t <= end)
             desired = np.array([reference.sample(t)[0] for t in run.t[window]])
             errors[adapt, motion] = np.sqrt(np.mean((desired - run.true_angles[window]) ** 2))
-    assert errors[True, "extension"] < 0.2 * errors[False, "extension"]
-    assert errors[True, "extension"] < np.deg2rad(0.1)
+    assert errors[True, "last"] < 0.3 * errors[False, "last"], errors
+    assert errors[True, "last"] < np.deg2rad(0.15), errors

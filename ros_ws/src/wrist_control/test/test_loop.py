@@ -19,6 +19,7 @@ PARAMETERS = {
     "min_tension": 2.0,
     "max_tension": 40.0,
     "feedback_timeout": 0.25,
+    "feedback_prediction": "measured",
     "max_rate": 1.0,
     "max_acceleration": 5.0,
     "adaptation": False,

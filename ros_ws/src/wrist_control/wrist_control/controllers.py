@@ -201,8 +201,9 @@ class ComputedTorqueController:
         lengths = self.targets.lengths(q_d, unbalanced / scale)
         return allocation.tensions, lengths, tau, allocation.saturated
 
-    # Quasi-static: no motion asked (rad/s, rad/s²), a small error (rad) and a still wrist (rad/s).
-    HOLD_RATE, HOLD_ACCELERATION, HOLD_ERROR, HOLD_MEASURED_RATE = 1e-3, 1e-2, np.deg2rad(2.0), 0.05
+    # Quasi-static: no motion asked (rad/s, rad/s²), a still wrist (rad/s) and an error the integral has all
+    # but closed (rad): before that the force balance is not yet the rig's, and the estimate would lag.
+    HOLD_RATE, HOLD_ACCELERATION, HOLD_ERROR, HOLD_MEASURED_RATE = 1e-3, 1e-2, np.deg2rad(0.3), 0.05
 
     def _holding(self, desired: tuple, error: np.ndarray, rate: np.ndarray) -> bool:
         return bool(

@@ -125,10 +125,13 @@ class ControlLoop:
         age = t - self.feedback[0]
         desired = self._desired(t)
         angles, rates = self.feedback[1], self.feedback[2]
-        if self.parameters.get("predict_feedback", True) and age > 0.0:
-            # The joint state is stamped with its camera image: it is `age` old. Carry it to now along its
-            # rate, so the loop's phase is not eaten by the camera period and the tracking latency.
-            angles = angles + rates * age
+        prediction = self.parameters.get("feedback_prediction", "desired")
+        if prediction != "none" and age > 0.0 and desired is not None:
+            # The joint state is stamped with its camera image: it is `age` old (50-83 ms). Carry it to now so
+            # the loop's phase is not eaten by the camera period and the tracking latency: along the desired
+            # motion (the tracking error at the image carried unchanged), or along its own measured rate,
+            # which from the tracker is noisy (1.5-2.5 deg/s RMS: 0.1 deg of noise over 60 ms).
+            angles = angles + (desired[1] if prediction == "desired" else rates) * age
         measured = (angles, rates)
         if age > self.parameters["feedback_timeout"]:
             reason = f"joint states are {age:.3f} s old (limit {self.parameters['feedback_timeout']} s)"

@@ -72,7 +72,10 @@ SPECS = (
         unit="s",
     ),
     ParameterSpec(
-        "predict_feedback", "carry each joint state from its stamp to now along its rate", kind="bool"
+        "feedback_prediction",
+        "carry each joint state from its stamp to now: along the desired motion, its measured rate, or not",
+        kind="string",
+        choices=("desired", "measured", "none"),
     ),
     ParameterSpec(
         "feedback_timeout",
