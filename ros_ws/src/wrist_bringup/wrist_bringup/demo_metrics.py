@@ -179,7 +179,7 @@ def adaptation_summary(recording: Recording, truth: tuple[float, float], start: 
     converged = None
     if within[-1]:
         first_bad = max((i for i, ok in enumerate(within) if not ok), default=-1)
-        converged = stamps[first_bad + 1] / NS - start
+        converged = max(0.0, stamps[first_bad + 1] / NS - start)  # 0: within from the first estimate on
     return {
         "spring_rate_scale": final[0],
         "spring_rate_scale_std": final[2],
