@@ -70,3 +70,22 @@ def test_bad_bounds_are_refused_with_their_name(rate, acceleration):
         ValueError, match="max_rate" if not (np.isfinite(rate) and rate > 0) else "max_acceleration"
     ):
         ReferenceGovernor(rate, acceleration)
+
+
+def test_a_reference_swinging_beyond_the_range_is_followed_to_its_edge_only():
+    """A point velocity of 1e6 rad/s makes the Hermite reference swing to millions of degrees between its
+    points; the desired motion stops at the wrist's ±50° and never passes it."""
+    from wrist_control.reference import SampledReference
+
+    reference = SampledReference(
+        ["wrist_flexion", "wrist_deviation"],
+        [0.0, 1.0],
+        [[0.0, 0.0], [0.5, 0.0]],
+        velocities=[[1e6, 0], [0, 0]],
+    )
+    governor = ReferenceGovernor(max_rate=1.0, max_acceleration=5.0)
+    governor.reset(np.zeros(2), None, 0.0)
+    angles, rates, _ = run(governor, reference.sample, 3.0)
+    assert np.abs(reference.sample(0.3)[0][0]) > 1e3  # the reference itself is absurd there
+    assert np.abs(angles[:, 0]).max() <= governor.angle_limit + 1e-12 and np.abs(rates).max() <= 1.0 + 1e-12
+    assert angles[-1] == pytest.approx([0.5, 0.0])  # and its end is reached

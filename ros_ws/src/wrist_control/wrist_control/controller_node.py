@@ -7,6 +7,7 @@ import math
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -35,7 +36,13 @@ class ControllerNode(Node):
         self.model = WristModel.from_yaml(self.parameters["wrist_config"] or None)
         self.loop = ControlLoop(self.model, self.parameters["mode"], self.parameters)
         self.tendon_names = [self.model.tendons[i].name for i in self.model.motor_tendons]
-        self.counters = {"references_accepted": 0, "references_refused": 0, "joint_states_refused": 0}
+        self.counters = {
+            "references_accepted": 0,
+            "references_refused": 0,
+            "references_superseded": 0,  # accepted, then replaced by a newer one before their end
+            "references_lost": 0,  # reported lost by the middleware (never reached this node)
+            "joint_states_refused": 0,
+        }
         self.last_problem = ""
         self.last_result = None
         self.feedback_stamp = None  # builtin_interfaces/Time of the latest joint state
@@ -46,7 +53,14 @@ class ControllerNode(Node):
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.estimate_publisher = self.create_publisher(ModelEstimate, "~/model_estimate", 10)
         self.create_subscription(JointState, "/wrist/joint_states", self.on_joint_state, 10)
-        self.create_subscription(JointTrajectory, "/wrist/reference", self.on_reference, 10)
+        # 100 deep: a burst of references is counted one by one rather than overwritten unseen in the queue.
+        self.create_subscription(
+            JointTrajectory,
+            "/wrist/reference",
+            self.on_reference,
+            100,
+            event_callbacks=SubscriptionEventCallbacks(message_lost=self.on_references_lost),
+        )
         self.create_service(SetBool, "~/hold", self.on_hold)
         self.create_timer(1.0 / self.parameters["rate"], self.on_control_timer)
         self.create_timer(1.0, self.publish_diagnostics)
@@ -118,12 +132,23 @@ class ControllerNode(Node):
             )
         except ReferenceError as error:
             return self.refuse("references_refused", f"/wrist/reference refused: {error}")
+        previous = self.loop.reference
+        if previous is not None and previous.end_time > self.now():
+            self.counters["references_superseded"] += 1
         self.loop.set_reference(reference)
         self.counters["references_accepted"] += 1
         self.get_logger().info(
             f"following a reference of {len(message.points)} points, "
-            f"{reference.end_time - reference.start_time:.2f} s"
+            f"{reference.end_time - reference.start_time:.2f} s "
+            f"({self.counters['references_accepted']} accepted, {self.counters['references_superseded']} "
+            "superseded so far)",
+            throttle_duration_sec=1.0,
         )
+
+    def on_references_lost(self, status) -> None:
+        self.counters["references_lost"] += int(status.total_count_change)
+        self.last_problem = f"/wrist/reference: {status.total_count} references lost by the middleware"
+        self.get_logger().error(self.last_problem, throttle_duration_sec=1.0)
 
     def on_hold(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
         response.message = self.loop.hold(request.data, self.now())

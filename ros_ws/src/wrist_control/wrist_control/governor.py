@@ -14,7 +14,8 @@ over the control period h at its rate), each period:
     v ← v + clip(v_want − v, −A h, A h),   v ← clip(v, −V, V),   p ← p + h (v_old + v) / 2
     a = (v − v_old) / h
 
-with V (rad/s) and A (rad/s²) the parameters ``max_rate`` and ``max_acceleration``. When the state is within
+with V (rad/s) and A (rad/s²) the parameters ``max_rate`` and ``max_acceleration``. A reference beyond the
+wrist's range (±50°, ``trajectories.LIMIT``) is taken at the range's edge. When the state is within
 one period's reach of the reference (|e| ≤ A h²/2 and |ė| ≤ A h) and the reference itself is within bounds,
 the governor locks onto it and outputs it exactly, so a smooth trajectory is followed to the bit.
 """
@@ -23,17 +24,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from .trajectories import LIMIT
+
 
 class ReferenceGovernor:
     """Rate- and acceleration-bounded desired motion toward a reference; all angles in rad, times in s."""
 
-    def __init__(self, max_rate: float, max_acceleration: float) -> None:
+    def __init__(self, max_rate: float, max_acceleration: float, angle_limit: float = LIMIT) -> None:
         if not (np.isfinite(max_rate) and max_rate > 0.0):
             raise ValueError(f"max_rate must be a finite rate > 0 rad/s, got {max_rate}")
         if not (np.isfinite(max_acceleration) and max_acceleration > 0.0):
             raise ValueError(
                 f"max_acceleration must be a finite acceleration > 0 rad/s^2, got {max_acceleration}"
             )
+        if not (np.isfinite(angle_limit) and angle_limit > 0.0):
+            raise ValueError(f"angle_limit must be a finite angle > 0 rad, got {angle_limit}")
+        self.angle_limit = float(angle_limit)
         self.max_rate = float(max_rate)
         self.max_acceleration = float(max_acceleration)
         self.state: tuple[np.ndarray, np.ndarray] | None = None  # governed (angles, rates)
@@ -67,6 +73,12 @@ class ReferenceGovernor:
     def step(self, t: float, reference: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The governed (angles, rates, accelerations) at time t for the reference's sample at t."""
         p_r, v_r, a_r = (np.asarray(x, dtype=float) for x in reference)
+        # Between its points a reference may swing past the wrist's range (a point velocity of 1e6 rad/s);
+        # there it is not followed: its target is the range's edge, at rest.
+        beyond = np.abs(p_r) > self.angle_limit
+        if np.any(beyond):
+            p_r = np.clip(p_r, -self.angle_limit, self.angle_limit)
+            v_r, a_r = np.where(beyond, 0.0, v_r), np.where(beyond, 0.0, a_r)
         if self.state is None:
             # Nothing to move from: start on the reference (its rate bounded).
             self.state = (p_r.copy(), np.clip(v_r, -self.max_rate, self.max_rate))
