@@ -129,3 +129,41 @@ def test_bad_runtime_parameters_are_refused_with_a_reason(launch_node, ros_node)
     assert "mode must be one of ['computed_torque', 'pid'], got 'lqr'" in reasons[0]
     assert reasons[1].startswith("kp[1] must be in [0, 1e+06]")
     assert process.alive
+
+
+def test_a_burst_of_references_is_counted_one_by_one(launch_node, ros_node):
+    """200 references at once (a flood): every one is accepted and all but the last counted as superseded;
+    none disappears uncounted in the subscription's queue."""
+    process = launch_node("wrist_control", "controller_node")
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    reference = ros_node.publisher(JointTrajectory, "/wrist/reference", qos=300)  # the burst is all sent
+    ros_node.wait_for_subscribers(reference, timeout=30.0)
+    for k in range(200):
+        reference.publish(_reference([0.001 * k, 0.0], duration=5.0))
+
+    def counted(array):
+        accepted = _diagnostic_value(array, "references_accepted")
+        lost = _diagnostic_value(array, "references_lost")
+        return accepted is not None and int(accepted) + int(lost) == 200
+
+    try:
+        array = diagnostics.wait_for(predicate=counted, timeout=30.0)[-1]
+    except AssertionError as error:
+        last = diagnostics.snapshot()[-1] if diagnostics.snapshot() else None
+        keys = ("references_accepted", "references_superseded", "references_lost")
+        raise AssertionError(f"{error}; last counts: {[(k, _diagnostic_value(last, k)) for k in keys]}") from None
+    assert (
+        int(_diagnostic_value(array, "references_superseded"))
+        == int(_diagnostic_value(array, "references_accepted")) - 1
+    )
+    assert process.alive
+
+
+def test_the_adaptation_estimate_is_published(launch_node, ros_node):
+    from wrist_interfaces.msg import ModelEstimate
+
+    launch_node("wrist_control", "controller_node")
+    estimates = ros_node.collect(ModelEstimate, "/wrist_controller/model_estimate")
+    estimate = estimates.wait_for(1, timeout=30.0)[-1]
+    assert estimate.active and estimate.spring_rate_scale == 1.0 and estimate.payload_mass == 0.0
+    assert estimate.samples == 0 and estimate.covariance[0] > 0.0  # the prior, before any hold

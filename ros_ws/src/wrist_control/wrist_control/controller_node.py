@@ -10,6 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
@@ -53,12 +54,14 @@ class ControllerNode(Node):
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.estimate_publisher = self.create_publisher(ModelEstimate, "~/model_estimate", 10)
         self.create_subscription(JointState, "/wrist/joint_states", self.on_joint_state, 10)
-        # 100 deep: a burst of references is counted one by one rather than overwritten unseen in the queue.
+        # Keep all: a burst of references is counted one by one (a KEEP_LAST queue overwrote the excess of a
+        # 200-reference burst unseen, and the middleware reported none of it lost); a reliable publisher that
+        # outruns the node is held back instead.
         self.create_subscription(
             JointTrajectory,
             "/wrist/reference",
             self.on_reference,
-            100,
+            QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE),
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.on_references_lost),
         )
         self.create_service(SetBool, "~/hold", self.on_hold)
