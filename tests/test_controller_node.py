@@ -151,7 +151,9 @@ def test_a_burst_of_references_is_counted_one_by_one(launch_node, ros_node):
     except AssertionError as error:
         last = diagnostics.snapshot()[-1] if diagnostics.snapshot() else None
         keys = ("references_accepted", "references_superseded", "references_lost")
-        raise AssertionError(f"{error}; last counts: {[(k, _diagnostic_value(last, k)) for k in keys]}") from None
+        raise AssertionError(
+            f"{error}; last counts: {[(k, _diagnostic_value(last, k)) for k in keys]}"
+        ) from None
     assert (
         int(_diagnostic_value(array, "references_superseded"))
         == int(_diagnostic_value(array, "references_accepted")) - 1
