@@ -101,15 +101,17 @@ def test_adaptation_summary_reports_the_final_estimate_and_when_it_came_within_1
     from wrist_bringup.demo_metrics import WEIGHT_AT_50_DEG, adaptation_summary
 
     recording = Recording()
-    assert adaptation_summary(recording, (0.8, 0.5), 0.0) is None  # no active estimate: nothing to report
+    assert (
+        adaptation_summary(recording, (0.8, 0.5), 0.0, 30.0) is None
+    )  # no active estimate: nothing to report
     truth = 0.8 - WEIGHT_AT_50_DEG * 0.5
     # The effective stiffness goes 1 → truth over 10 s, then stays: within 10 % from some time on.
     for k in range(200):
         t = 0.1 * k
         effective = truth + (1.0 - truth) * max(0.0, 1.0 - t / 10.0)
         recording.estimates[round(t * NS)] = (effective + WEIGHT_AT_50_DEG * 0.3, 0.3, 0.1, 0.2, k)
-    summary = adaptation_summary(recording, (0.8, 0.5), 1.0)
-    assert summary["payload_kg"] == 0.3 and summary["samples"] == 199
+    summary = adaptation_summary(recording, (0.8, 0.5), 1.0, 15.0)
+    assert summary["payload_kg"] == 0.3 and summary["samples"] == 150  # the estimate at the end (15 s) only
     assert abs(summary["effective_stiffness_at_50deg"] - truth) < 1e-12
     expected = 10.0 * (1.0 - 0.10 * truth / (1.0 - truth)) - 1.0  # first time within 10 %, after start=1 s
     assert abs(summary["converged_after_s"] - expected) <= 0.1 + 1e-9

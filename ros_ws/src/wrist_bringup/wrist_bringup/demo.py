@@ -379,7 +379,9 @@ def run_graph(
         "real_time_factor": (program.end - paused_at) / run_wall,
         "problems": problems,
         "segments": [asdict(s) for s in program.segments],
-        "adaptation": adaptation_summary(recording, PLANT_TRUTH[plant], program.segments[0].start),
+        "adaptation": adaptation_summary(
+            recording, PLANT_TRUTH[plant], program.segments[0].start, program.end
+        ),
     }
     return runs, info, recording
 

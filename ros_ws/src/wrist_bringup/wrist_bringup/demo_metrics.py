@@ -158,15 +158,19 @@ def health_problems(diagnostics: dict[str, dict[str, str]], exit_codes: dict[str
     return problems
 
 
-def adaptation_summary(recording: Recording, truth: tuple[float, float], start: float) -> dict | None:
+def adaptation_summary(
+    recording: Recording, truth: tuple[float, float], start: float, end: float
+) -> dict | None:
     """The adaptation's final estimate against the plant's truth (spring rate scale, payload kg), and when
     (s of sim time after ``start``) the estimate's force at 50° first came within 10 % of the truth's for good.
 
+    Only estimates stamped up to ``end`` (sim s, the program's end) count: the graph runs on while the demo
+    stops it, for as long as the machine takes, and what it learns then is no part of the study.
     None when the controller published no active estimate (kinematic PID, or adaptation off).
     """
-    if not recording.estimates:
+    stamps = sorted(k for k in recording.estimates if k <= round(end * NS))
+    if not stamps:
         return None
-    stamps = sorted(recording.estimates)
     final = recording.estimates[stamps[-1]]
 
     # At ±50° of bend, what the feedforward needs is κ − 0.518 m (the weight's share there, per kg, seen

@@ -67,7 +67,7 @@ class ControllerNode(Node):
         self.create_service(SetBool, "~/hold", self.on_hold)
         self.create_timer(1.0 / self.parameters["rate"], self.on_control_timer)
         self.create_timer(1.0, self.publish_diagnostics)
-        self.create_timer(0.1, self.publish_estimate)
+        self.ticks = 0
         clock = "sim time (/clock)" if self.get_parameter("use_sim_time").value else "the wall clock"
         self.get_logger().info(
             f"{self.loop.mode} at {self.parameters['rate']:g} Hz on {clock}; waiting for /wrist/joint_states "
@@ -197,11 +197,16 @@ class ControllerNode(Node):
             state.tendon_names = self.tendon_names
             state.tensions = result.output.tensions.tolist()
         self.state_publisher.publish(state)
+        # From the control step itself, not a timer of its own: which step an estimate follows is then fixed.
+        if self.ticks % 10 == 0:
+            self.publish_estimate(stamp)
+        self.ticks += 1
 
     def adaptation(self):
         return getattr(self.loop.controller, "adaptation", None)
 
-    def publish_estimate(self) -> None:
+    def publish_estimate(self, stamp) -> None:
+        """The adaptation's estimate after the control step stamped ``stamp`` (every 10th tick)."""
         adaptation = self.adaptation()
         message = ModelEstimate(spring_rate_scale=1.0, payload_mass=0.0, active=adaptation is not None)
         if adaptation is not None:
@@ -210,7 +215,7 @@ class ControllerNode(Node):
             message.payload_mass = estimate.payload_mass
             message.covariance = estimate.covariance.reshape(-1).tolist()
             message.samples = estimate.samples
-        message.header.stamp = self.get_clock().now().to_msg()
+        message.header.stamp = stamp
         message.header.frame_id = "wrist_base"
         self.estimate_publisher.publish(message)
 
