@@ -50,12 +50,70 @@ SCENARIOS = {
 }
 
 
+def study(wrist, parameters: dict) -> list[dict]:
+    """``make demo``'s study in process: per controller and plant the demo's whole program (the four motions,
+    trajectory then step, in one run, so the adaptation learns as it does through the graph), scored by the
+    demo's own metrics. Against the graph: no camera (the true angles, 50 ms late, with 0.05° of noise), no
+    DDS, no driver, and the plant's motors slew to each target rather than follow the streamed velocity."""
+    from wrist_bringup.demo import CONTROLLERS, PLANT_TRUTH
+    from wrist_bringup.demo_metrics import NS, Recording, adaptation_summary, segment_metrics
+    from wrist_bringup.demo_program import build_program
+    from wrist_control.reference import SampledReference
+    from wrist_control.trajectories import JOINT_NAMES
+
+    motions = [(m, p) for p in ("trajectory", "step") for m in ("flexion", "extension", "radial", "ulnar")]
+    program = build_program(motions, np.deg2rad(50.0), 2.0, 3.0, 1.0, 0.0)
+    reference = SampledReference(JOINT_NAMES, program.times, program.positions, program.velocities,
+                                 program.accelerations)  # fmt: skip
+    plants = {"nominal": SCENARIOS["tracker"], "mismatch": SCENARIOS["mismatch"]}
+    rows = []
+    print(f"\nstudy (make demo's program in process): {'law':16} {'plant':9} {'motion':10} {'profile':10} "
+          f"{'RMSE °':>8} {'°/s':>7} {'settle s':>8} {'SSE °':>7}")  # fmt: skip
+    for controller, mode in CONTROLLERS.items():
+        for plant, scenario in plants.items():
+            estimates = []
+            run = simulate(wrist, mode, parameters, np.zeros(2), Scenario(**scenario), reference=reference,
+                           duration=program.end, on_step=lambda t, e, into=estimates: into.append((t, e)))  # fmt: skip
+            recording = Recording()
+            for k, t in enumerate(run.t):
+                t_ns = round(t * NS)
+                recording.state[t_ns] = ("", run.desired[k], run.desired_rate[k], 0, ())
+                recording.truth[t_ns] = (run.true_angles[k], run.true_rates[k])
+                recording.tendons[t_ns] = (run.tensions[k], -run.tendon_lengths[k])
+            for t, estimate in estimates:
+                if estimate is not None:
+                    std = np.sqrt(np.diag(estimate.covariance))
+                    recording.estimates[round(t * NS)] = (estimate.spring_rate_scale, estimate.payload_mass,
+                                                          std[0], std[1], estimate.samples)  # fmt: skip
+            for segment in program.segments:
+                figures = segment_metrics(recording, segment, 0.0, reference=reference.sample)
+                rows.append({"controller": controller, "plant": plant, "motion": segment.motion,
+                             "profile": segment.profile, **figures})  # fmt: skip
+                print(f"study {'':33} {controller:16} {plant:9} {segment.motion:10} {segment.profile:10} "
+                      f"{figures['rmse_angle_deg']:8.3f} {figures['rmse_rate_deg_s']:7.3f} "
+                      f"{figures['settling_s'] if figures['settling_s'] is not None else float('nan'):8.2f} "
+                      f"{figures['sse_deg']:7.3f}")  # fmt: skip
+            adaptation = adaptation_summary(
+                recording, PLANT_TRUTH[plant], program.segments[0].start, program.end
+            )
+            if adaptation:
+                rows.append({"controller": controller, "plant": plant, "adaptation": adaptation})
+                print(f"study adaptation {controller} {plant}: {adaptation}")
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenarios", default="ideal,tracker,mismatch")
     parser.add_argument("--profiles", default="trajectory,step")
     parser.add_argument("--hold", type=float, default=4.0)
     parser.add_argument("--output", default="results/bench/control.json")
+    parser.add_argument(
+        "--study",
+        type=int,
+        default=1,
+        help="1: also run make demo's study in process (0: only the scenarios)",
+    )
     args = parser.parse_args()
     wrist = WristModel.from_yaml()
     parameters = load_defaults(default_params_path(), "wrist_controller", SPECS)
@@ -97,6 +155,8 @@ def main() -> None:
                     f"{scenario_name:9} {profile:10} {mode:16} {'average':10} {angle:8.4f} {rate:9.4f}   "
                     f"(paper average RMSE {PAPER_RMSE[mode][0]}° and {PAPER_RMSE[mode][1]}°/s)"
                 )
+    if args.study:
+        results["study"] = study(wrist, parameters)
     output = Path(args.output)
     output.parent.mkdir(parents=True, exist_ok=True)
     output.write_text(json.dumps(results, indent=2))

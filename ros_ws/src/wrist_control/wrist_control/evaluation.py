@@ -74,11 +74,13 @@ def simulate(
     scenario: Scenario = Scenario(),
     reference=None,
     duration: float | None = None,
+    on_step=None,
 ) -> Run:
     """Close the loop of ``mode`` ('computed_torque' or 'pid') on the plant; ``model`` is the controller's.
 
     ``reference`` (anything with ``sample(t)``, e.g. a whole program of motions) and ``duration`` (s) replace
     the scenario's single motion to ``target``; the metrics are then taken against ``target`` over the run.
+    ``on_step(t, estimate)`` is called after every control step with the law's adaptation estimate (or None).
     """
     from wrist_model.plant import PlantParameters, WristPlant, scale_config
     from wrist_model.wrist import WristModel
@@ -117,6 +119,9 @@ def simulate(
             noise = rng.normal(0.0, scenario.measurement_noise, 2)
             loop.update_feedback(stamp, measured_angles + noise, measured_rates)
             result = loop.step(plant.t)
+            if on_step is not None:
+                adaptation = getattr(loop.controller, "adaptation", None)
+                on_step(plant.t, adaptation.estimate if adaptation is not None else None)
             motor_targets = mapping.spool_angles(
                 result.output.lengths, result.output.tensions
             )  # reel-in angles
