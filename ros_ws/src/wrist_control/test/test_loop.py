@@ -69,6 +69,7 @@ def test_hold_freezes_the_reference(wrist):
     for k in range(51):
         moving, rate, _ = loop.step(0.01 * k).desired
     loop.hold(True, 0.5)
+    assert loop.step(0.505).mode == "hold"  # what the state reports while held
     # It stops where a deceleration at max_acceleration (5 rad/s²) can, v²/2A on (0.75 rad/s here), and stays.
     assert rate == pytest.approx([0.75, 0.0])
     stops = [loop.step(0.01 * k).desired for k in range(51, 120)]

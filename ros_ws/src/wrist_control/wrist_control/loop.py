@@ -140,4 +140,6 @@ class ControlLoop:
         # rig catching up with a path it was never asked to hold; integrating it would overshoot the target.
         integrate = not bool(self.governor.limited.any())
         self.last_output = self.controller.step(desired, measured, dt, integrate=integrate)
-        return StepResult(self.mode, desired, measured, self.last_output, "")
+        # Held by request (~/hold): still commanding, toward the held angles; the state says so.
+        mode = "hold" if self.held_position is not None else self.mode
+        return StepResult(mode, desired, measured, self.last_output, "")
