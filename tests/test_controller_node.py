@@ -169,3 +169,51 @@ def test_the_adaptation_estimate_is_published(launch_node, ros_node):
     estimate = estimates.wait_for(1, timeout=30.0)[-1]
     assert estimate.active and estimate.spring_rate_scale == 1.0 and estimate.payload_mass == 0.0
     assert estimate.samples == 0 and estimate.covariance[0] > 0.0  # the prior, before any hold
+
+
+def test_a_backward_jump_of_sim_time_drops_the_reference(launch_node, ros_node):
+    """Sim time restarted (the sim relaunched): a reference stamped in the old time must not replay itself;
+    the controller drops it with its integrals and holds the next measured pose."""
+    from rosgraph_msgs.msg import Clock
+
+    process = launch_node("wrist_control", "controller_node", parameters={"use_sim_time": True})
+    clock = ros_node.publisher(Clock, "/clock")
+    states = ros_node.collect(ControllerState, "/wrist/controller_state")
+    feedback = ros_node.publisher(JointState, "/wrist/joint_states")
+    reference = ros_node.publisher(JointTrajectory, "/wrist/reference")
+    for publisher in (clock, feedback, reference):
+        ros_node.wait_for_subscribers(publisher, timeout=30.0)
+
+    def at(seconds: float) -> None:
+        message = Clock()
+        message.clock.sec, message.clock.nanosec = int(seconds), round((seconds % 1.0) * 1e9)
+        clock.publish(message)
+        state = JointState(name=JOINTS, position=[0.0, 0.0], velocity=[0.0, 0.0])
+        state.header.stamp = message.clock
+        feedback.publish(state)
+
+    t = 100.0
+    at(t)
+    later = _reference([0.5, 0.0], duration=30.0)
+    later.header.stamp.sec = 100  # a 30 s move from t = 100 s
+    reference.publish(later)
+
+    def moving() -> bool:
+        nonlocal t
+        t += 0.01
+        at(t)
+        return any(s.desired_positions and s.desired_positions[0] > 0.001 for s in states.snapshot())
+
+    wait_until(moving, 30.0, "the desired flexion to move along the reference", interval=0.01)
+    assert "jumped" not in process.log()
+    t = 5.0  # the sim restarted
+
+    def restarted() -> bool:
+        nonlocal t
+        t += 0.01
+        at(t)
+        recent = [s for s in states.snapshot() if s.header.stamp.sec < 50 and s.desired_positions]
+        return bool(recent) and abs(recent[-1].desired_positions[0]) < 1e-9
+
+    wait_until(restarted, 30.0, "the desired flexion back at the held pose after the jump", interval=0.01)
+    assert "the clock jumped by -" in process.log() and process.alive

@@ -7,6 +7,8 @@ import math
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -68,6 +70,11 @@ class ControllerNode(Node):
         self.create_timer(1.0 / self.parameters["rate"], self.on_control_timer)
         self.create_timer(1.0, self.publish_diagnostics)
         self.ticks = 0
+        # Sim time restarted (backwards) or skipped ahead (forwards by more than a second): start over.
+        self.jump_handle = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=Duration(seconds=1.0), min_backward=Duration(nanoseconds=-1)),
+            post_callback=self.on_time_jump,
+        )
         clock = "sim time (/clock)" if self.get_parameter("use_sim_time").value else "the wall clock"
         self.get_logger().info(
             f"{self.loop.mode} at {self.parameters['rate']:g} Hz on {clock}; waiting for /wrist/joint_states "
@@ -76,6 +83,17 @@ class ControllerNode(Node):
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
+
+    def on_time_jump(self, jump) -> None:
+        if jump.delta.nanoseconds > 0 and not self.loop.last_time:
+            return  # the first /clock: time starts, nothing was running on the old one
+        self.loop.restart()
+        self.feedback_stamp = None
+        self.counters["time_jumps"] = self.counters.get("time_jumps", 0) + 1
+        self.get_logger().warn(
+            f"the clock jumped by {jump.delta.nanoseconds * 1e-9:+.3f} s: reference, hold and integrals dropped; "
+            "holding the next measured pose until a new /wrist/reference"
+        )
 
     def on_parameter_change(self, name: str, value) -> None:
         self.parameters[name] = value

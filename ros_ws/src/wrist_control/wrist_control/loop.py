@@ -79,6 +79,19 @@ class ControlLoop:
         self.governor.max_rate = float(self.parameters["max_rate"])
         self.governor.max_acceleration = float(self.parameters["max_acceleration"])
 
+    def restart(self) -> None:
+        """Forget the reference, the hold, the feedback and the law's integrals (a jump of the clock: a reference
+        stamped in the old time would replay itself, a feedback stamp would look years old or from the future).
+        What the adaptation learnt about the rig is kept: the rig has not changed."""
+        self.reference = None
+        self.held_position = None
+        self.initial_position = None
+        self.feedback = None
+        self.last_output = None
+        self.last_time = None
+        self.governor.reset()
+        self.controller.integral[:] = 0.0
+
     def set_reference(self, reference: SampledReference) -> None:
         self.reference = reference
 
