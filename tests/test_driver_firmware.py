@@ -75,7 +75,7 @@ def test_driver_moves_the_firmware_steppers_to_the_commanded_steps(launch_node, 
     )
 
     version = wait_until(lambda: driver_status(diagnostics, "firmware_version"), 10.0, "firmware version")
-    assert version == "1.1.0"
+    assert version == "1.2.0"
 
 
 def test_command_rates_move_the_firmware_steppers_along_until_the_lead_ends(launch_node, ros_node, firmware):

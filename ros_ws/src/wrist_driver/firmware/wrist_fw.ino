@@ -10,6 +10,11 @@
 //   STEP  motor 1..4: D22 D24 D26 D28 = PA0 PA2 PA4 PA6
 //   DIR   motor 1..4: D23 D25 D27 D29 = PA1 PA3 PA5 PA7   (high = negative step direction)
 //   ENA   motor 1..4: D30 D31 D32 D33 = PC7 PC6 PC5 PC4   (high = driver enabled; see README.md wiring)
+// Boot id: a 32-bit boot counter at EEPROM address 0, counted on at every boot (reset, watchdog reset, power
+// up) and reported in HELLO_REPLY, so the host can tell a reconnect to the same boot (step counts valid) from
+// a reboot (counts lost, shafts may have moved). One EEPROM write per boot: the 100 000-cycle endurance of a
+// cell lasts 100 000 boots (a boot per port open, as the Mega resets on DTR).
+#include <avr/eeprom.h>
 #include <avr/wdt.h>
 #include <util/delay.h>
 
@@ -29,6 +34,7 @@ static volatile uint8_t ticks_in_plan = 0;
 static const uint8_t STEP_BITS = 0x55;
 static const uint8_t DIR_BITS = 0xAA;
 static const uint8_t ENABLE_BITS = 0xF0;
+static uint32_t* const BOOT_COUNTER = reinterpret_cast<uint32_t*>(0);  // EEPROM address 0..3
 
 ISR(TIMER1_COMPA_vect) {
   PORTA &= static_cast<uint8_t>(~STEP_BITS);  // the pulses raised last tick were 100 us wide
@@ -69,6 +75,11 @@ void setup() {
   TIMSK1 |= _BV(OCIE1A);
   interrupts();
   wdt_enable(WDTO_120MS);  // a hung loop resets the MCU; its pins float and the fail-safe wiring disables
+  // Before the first request is read: at most 4 EEPROM byte writes of 3.4 ms, well inside the AVR watchdog.
+  uint32_t boot_id = wrist::next_boot_id(eeprom_read_dword(BOOT_COUNTER));
+  eeprom_update_dword(BOOT_COUNTER, boot_id);
+  wdt_reset();
+  device.set_boot_id(boot_id);
 }
 
 void loop() {

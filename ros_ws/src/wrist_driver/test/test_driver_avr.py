@@ -11,6 +11,7 @@ sys.path.insert(0, str(Path(__file__).parent / "vectors"))
 from firmware_host import run_avr
 from vector_format import VECTORS, unhex
 
+from wrist_driver.device_model import FIRST_BOOT_ID
 from wrist_driver.framing import FrameParser, encode_frame
 from wrist_driver.messages import (
     HelloReply,
@@ -63,6 +64,8 @@ def test_avr_build_reports_its_constants_in_the_handshake(tmp_path):
         200,
         5000,
     )
+    # simavr starts with an erased EEPROM: the boot counter's first boot, as on a freshly flashed board
+    assert hello.boot_id == FIRST_BOOT_ID
 
 
 def full_speed_script(targets: list[int]) -> list[tuple[float, bytes]]:

@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wrist_driver.device_model import DeviceModel
+from wrist_driver.device_model import FIRST_BOOT_ID, DeviceModel, next_boot_id
 from wrist_driver.framing import Frame
 from wrist_driver.messages import (
     HelloReply,
@@ -228,11 +228,25 @@ def test_a_motion_while_disabled_is_refused():
     assert motion(device, 2, [1, 2, 3, 4], [0] * 4).body == bytes((NakReason.DISABLED,))
 
 
-def test_an_older_host_is_refused_by_version_and_the_reply_names_the_lead():
-    device = DeviceModel()
-    assert request(device, MsgType.HELLO, 1, encode_hello(1)).body == bytes((NakReason.VERSION,))
-    hello = HelloReply.decode(request(device, MsgType.HELLO, 2, encode_hello()).body)
-    assert (hello.protocol_version, hello.motion_lead_ms) == (2, MOTION_LEAD_MS)
+def test_an_older_host_is_refused_by_version_and_the_reply_names_the_lead_and_the_boot():
+    device = DeviceModel(boot_id=0x1234ABCD)
+    for older in (1, 2):
+        assert request(device, MsgType.HELLO, older, encode_hello(older)).body == bytes((NakReason.VERSION,))
+    hello = HelloReply.decode(request(device, MsgType.HELLO, 3, encode_hello()).body)
+    assert (hello.protocol_version, hello.motion_lead_ms, hello.boot_id) == (3, MOTION_LEAD_MS, 0x1234ABCD)
+
+
+def test_a_device_model_boots_as_the_first_boot_unless_told():
+    assert DeviceModel().hello_reply().boot_id == FIRST_BOOT_ID == 1
+
+
+@pytest.mark.parametrize(
+    ("stored", "following"),
+    [(0xFFFFFFFF, 1), (0, 1), (1, 2), (41, 42), (0xFFFFFFFD, 0xFFFFFFFE), (0xFFFFFFFE, 1)],
+    ids=["erased", "zero", "second", "counting", "last", "ran-out"],
+)
+def test_the_boot_counter_counts_on_and_never_yields_0_or_the_erased_value(stored, following):
+    assert next_boot_id(stored) == following
 
 
 channel_commands = st.lists(

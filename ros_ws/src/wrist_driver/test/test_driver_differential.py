@@ -17,6 +17,7 @@ sys.path.insert(0, str(Path(__file__).parent / "vectors"))
 from firmware_host import build_host_binary
 from vector_format import Session, tohex
 
+from wrist_driver.device_model import next_boot_id
 from wrist_driver.framing import FrameParser, encode_frame
 from wrist_driver.messages import (
     MsgType,
@@ -84,7 +85,7 @@ feedforward = st.one_of(
     st.integers(-5_000_000, 5_000_000), st.integers(-3000, 3000), st.sampled_from([5_000_001, -5_000_001])
 )
 requests = st.one_of(
-    st.builds(lambda v: (MsgType.HELLO, encode_hello(v)), st.sampled_from([1, 1, 1, 2])),
+    st.builds(lambda v: (MsgType.HELLO, encode_hello(v)), st.sampled_from([3, 3, 3, 2])),
     st.just((MsgType.HEARTBEAT, b"")),
     st.just((MsgType.GET_STATUS, b"")),
     st.builds(lambda e: (MsgType.SET_ENABLE, bytes((e,))), st.sampled_from([0, 1, 1, 1, 2])),
@@ -120,11 +121,11 @@ steps = st.one_of(
 )
 
 
-@given(st.lists(steps, min_size=1, max_size=40))
+@given(st.lists(steps, min_size=1, max_size=40), st.integers(1, 0xFFFFFFFE))
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-def test_both_devices_answer_any_request_sequence_identically(core, sequence):
-    python = Session()
-    assert core.ask("reset") == "ok"
+def test_both_devices_answer_any_request_sequence_identically(core, sequence, boot_id):
+    python = Session(boot_id)
+    assert core.ask(f"reset {boot_id}") == "ok"
     for step in sequence:
         if step[0] == "send":
             (msg_type, body), seq, repeat = step[1], step[2], step[3]
@@ -142,6 +143,12 @@ def test_both_devices_answer_any_request_sequence_identically(core, sequence):
     assert core.ask(f"send {tohex(encode_frame(MsgType.GET_STATUS, 77))}") == tohex(
         python.send(encode_frame(MsgType.GET_STATUS, 77))
     )
+
+
+@given(st.one_of(st.integers(0, 0xFFFFFFFF), st.sampled_from([0, 0xFFFFFFFD, 0xFFFFFFFE, 0xFFFFFFFF])))
+@settings(max_examples=100, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_both_boot_counters_count_on_alike(core, stored):
+    assert core.ask(f"next_boot_id {stored}") == str(next_boot_id(stored))
 
 
 valid_limits = st.tuples(

@@ -11,7 +11,7 @@ from wrist_driver.connection import (
     DeviceConnection,
     DeviceConnectionError,
 )
-from wrist_driver.device_model import DeviceConfig
+from wrist_driver.device_model import DeviceConfig, next_boot_id
 from wrist_driver.emulator import DeviceEmulator, Faults
 from wrist_driver.framing import FrameParser, encode_frame
 from wrist_driver.link import DeviceLink, NakError
@@ -63,8 +63,56 @@ def connection(emulator):
 
 def test_handshake_reports_the_firmware_constants(link):
     hello = link.hello()
-    assert (hello.protocol_version, hello.motor_count, hello.microsteps_per_rev) == (2, 4, 1600)
+    assert (hello.protocol_version, hello.motor_count, hello.microsteps_per_rev) == (3, 4, 1600)
     assert hello.motion_lead_ms == 50
+
+
+def test_boot_ids_come_from_the_seed_and_count_on_at_every_reset():
+    with DeviceEmulator(seed=1) as first, DeviceEmulator(seed=1) as again, DeviceEmulator(seed=2) as other:
+        assert (
+            first.boot_id == again.boot_id != other.boot_id
+        )  # deterministic per seed: another seed, another board
+        boot = first.boot_id
+        first.reset()
+        assert first.boot_id == next_boot_id(boot)
+    with DeviceEmulator(boot_id=7) as fixed:
+        port = serial.Serial(fixed.port, 115200, timeout=0.005)
+        device_link = DeviceLink(port)
+        assert device_link.hello().boot_id == 7
+        fixed.reset()
+        assert device_link.hello().boot_id == 8
+        device_link.close()
+    with pytest.raises(ValueError, match=r"boot_id must be within 1\.\.0xFFFFFFFE"):
+        DeviceEmulator(boot_id=0)
+
+
+def test_zeroing_redefines_the_counters_and_never_moves_the_shafts(emulator, link):
+    """A SET_POSITION (zeroing, or a restore after a reboot) turns no shaft: the plant must not move."""
+    link.hello()
+    link.set_enable(True)
+    link.set_targets([30, -20, 0, 5])
+    wait_until(
+        lambda: emulator.positions.tolist() == [30, -20, 0, 5] and not emulator.moving,
+        5.0,
+        "moved",
+        link.heartbeat,  # within the device watchdog
+    )
+    shafts = emulator.shaft_steps.tolist()
+    link.set_position(0b1111, [0, 0, 0, 0])  # zero here
+    assert emulator.positions.tolist() == [0, 0, 0, 0]
+    assert emulator.shaft_steps.tolist() == shafts
+    link.set_position(0b0001, [-5000, 0, 0, 0])  # a stale "restore" onto motor 1 alone
+    assert emulator.shaft_steps.tolist() == shafts
+    emulator.reset()  # the counters restart at zero, the shafts stay
+    assert emulator.positions.tolist() == [0, 0, 0, 0]
+    assert emulator.shaft_steps.tolist() == shafts
+    link.hello()
+    link.set_enable(True)
+    link.set_targets([10, 0, 0, 0])  # motion after the zeroing moves the shafts by as much
+    wait_until(
+        lambda: not emulator.moving and emulator.positions[0] == 10, 5.0, "moved again", link.heartbeat
+    )
+    assert emulator.shaft_steps.tolist() == [shafts[0] + 10, *shafts[1:]]
 
 
 def test_targets_reach_the_emulated_steppers(emulator, link):
@@ -313,8 +361,8 @@ def test_submitted_motions_reach_the_device_with_their_velocities(emulator, conn
 
 
 def test_a_firmware_of_another_protocol_version_is_refused_clearly():
-    with DeviceEmulator(config=DeviceConfig(protocol_version=1)) as old:
+    with DeviceEmulator(config=DeviceConfig(protocol_version=2)) as old:
         connection = DeviceConnection(ConnectionSettings(port=old.port), MotorMapping())
-        with pytest.raises(DeviceConnectionError, match=r"VERSION.*protocol version 2.*flash the firmware"):
+        with pytest.raises(DeviceConnectionError, match=r"VERSION.*protocol version 3.*flash the firmware"):
             connection.connect()
         connection.close()

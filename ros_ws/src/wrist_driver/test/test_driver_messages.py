@@ -56,15 +56,22 @@ def test_status_round_trip_and_fits_one_frame(uptime, flags, trips, crc_errors, 
     assert Status.decode(body) == status
 
 
-def test_hello_reply_round_trip():
-    hello = HelloReply(2, (1, 2, 3), 4, 1600, 200, 10000, 50)
-    assert HelloReply.decode(hello.encode()) == hello
+@given(uint32)
+def test_hello_reply_round_trip(boot_id):
+    hello = HelloReply(3, (1, 2, 3), 4, 1600, 200, 10000, 50, boot_id)
+    body = hello.encode()
+    assert len(body) == 17
+    assert body[-4:] == boot_id.to_bytes(4, "little")
+    assert HelloReply.decode(body) == hello
 
 
-def test_a_protocol_1_hello_reply_is_refused_naming_sizes_and_version():
-    version_1 = HelloReply(1, (1, 0, 0), 4, 1600, 200, 5000).encode()[:-2]  # 11 bytes: no motion lead
-    with pytest.raises(BodyError, match=r"must be 13 bytes \(protocol 2\), got 11 \(protocol version 1\)"):
-        HelloReply.decode(version_1)
+@pytest.mark.parametrize(("version", "size"), [(1, 11), (2, 13)])
+def test_an_older_hello_reply_is_refused_naming_sizes_and_version(version, size):
+    older = HelloReply(version, (1, 0, 0), 4, 1600, 200, 5000).encode()[:size]  # no boot id (nor lead)
+    with pytest.raises(
+        BodyError, match=rf"must be 17 bytes \(protocol 3\), got {size} \(protocol version {version}\)"
+    ):
+        HelloReply.decode(older)
 
 
 @given(st.lists(st.tuples(int32, int32), min_size=4, max_size=4))

@@ -25,9 +25,20 @@ from wrist_driver.messages import (
 )
 from wrist_driver.stepper import MAX_MOTION_TARGET, MOTION_LEAD_MS, StepperChannel
 
-FIRMWARE_VERSION = (1, 1, 0)
+FIRMWARE_VERSION = (1, 2, 0)
 MAX_ACCELERATION = 1_000_000
 """Largest accepted acceleration limit (steps/s²)."""
+FIRST_BOOT_ID = 1
+"""The boot id of a board whose boot counter was never written (erased EEPROM): its first boot."""
+
+
+def next_boot_id(stored: int) -> int:
+    """The boot id after ``stored`` (the firmware's EEPROM boot counter, u32; 0xFFFFFFFF = erased).
+
+    Ids run 1, 2, ... 0xFFFFFFFE: never 0, never the erased value, so an erased counter and one that ran
+    out both start again at 1. Mirror of ``next_boot_id`` in firmware/src/device.cpp.
+    """
+    return FIRST_BOOT_ID if stored >= 0xFFFFFFFE else stored + 1
 
 
 @dataclass
@@ -49,6 +60,7 @@ class DeviceModel:
 
     config: DeviceConfig = field(default_factory=DeviceConfig)
     boot_ms: int = 0
+    boot_id: int = FIRST_BOOT_ID  # u32, reported in HELLO_REPLY; constant for the life of this boot
 
     def __post_init__(self) -> None:
         self.channels = [StepperChannel() for _ in range(self.config.motor_count)]
@@ -216,6 +228,7 @@ class DeviceModel:
             self.config.watchdog_ms,
             self.config.max_step_rate,
             self.config.motion_lead_ms,
+            self.boot_id,
         )
 
     def status(self, now_ms: int) -> Status:

@@ -4,19 +4,24 @@ API (the simulated rig, wrist_sim, uses exactly this)::
 
     from wrist_driver.emulator import DeviceEmulator, Faults
     emulator = DeviceEmulator(link_path=None, autostep=True, boot_delay=0.0, config=DeviceConfig(),
-                              seed=None, clock=time.monotonic)
+                              seed=None, clock=time.monotonic, boot_id=None)
         # link_path: where the stable symlink goes (None: a fresh temporary directory); autostep: motion on
         # the wall clock (False: only through step(dt)); boot_delay: seconds after start/reset/replug during
         # which input is swallowed, like the Mega's bootloader; config: the firmware constants (motor count,
-        # microsteps/rev, watchdog_ms, max_step_rate); seed: for the fault injection's random choices;
-        # clock: the wall clock the watchdog and uptime run on.
+        # microsteps/rev, watchdog_ms, max_step_rate); seed: for the fault injection's random choices and
+        # the first boot id; clock: the wall clock the watchdog and uptime run on; boot_id: the first boot's
+        # id in HELLO_REPLY (None: drawn from the seed, so two emulators are two boards); every reset() is
+        # the next boot, its id counted on as the Mega counts its boots (device_model.next_boot_id).
     emulator.start()              # opens a pty pair, points the stable link at it, starts the I/O thread
     emulator.port                 # the stable path for the driver's `port` parameter (a symlink to the pty
                                   # slave, like /dev/serial/by-id/...); emulator.device_path is the pty itself
     emulator.positions            # np.ndarray[int64] (motor_count,): firmware step counters (steps)
     emulator.velocities           # np.ndarray[int64]: step rates (steps/s)
     emulator.shaft_steps          # np.ndarray[int64]: physical shaft positions (steps); unlike `positions`
-                                  # they survive a firmware reset, so a plant model should read these
+                                  # they survive a firmware reset and a SET_POSITION (zeroing or a restore
+                                  # redefines the counters, it never turns a shaft), so a plant model reads
+                                  # these
+    emulator.boot_id              # this boot's id (HELLO_REPLY), a new one after every reset()
     emulator.targets, emulator.moving, emulator.enabled, emulator.handshaken
     emulator.watchdog_tripped, emulator.watchdog_trips, emulator.crc_errors, emulator.frames_received
     emulator.step(dt)             # autostep=False only: advance the motion by dt seconds (whole ms carried)
@@ -57,7 +62,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wrist_driver.device_model import DeviceConfig, DeviceModel
+from wrist_driver.device_model import DeviceConfig, DeviceModel, next_boot_id
 from wrist_driver.framing import Frame, FrameParser, encode_frame
 from wrist_driver.messages import MsgType
 from wrist_driver.stepper import PLAN_HZ, StepperChannel
@@ -105,12 +110,19 @@ class DeviceEmulator:
         config: DeviceConfig | None = None,
         seed: int | None = None,
         clock: Callable[[], float] = time.monotonic,
+        boot_id: int | None = None,
     ) -> None:
         self._config = config or DeviceConfig()
         self._clock = clock
         self._autostep = autostep
         self._boot_delay = boot_delay
         self._random = random.Random(seed)
+        if boot_id is None:
+            # Its own stream, so the fault injection's choices stay what they were for a given seed.
+            draw = random.Random(f"boot_id:{seed}") if seed is not None else random.Random()
+            boot_id = 1 + draw.randrange(0xFFFFFFFE)
+        if not 1 <= boot_id <= 0xFFFFFFFE:
+            raise ValueError(f"boot_id must be within 1..0xFFFFFFFE (a u32 boot counter), got {boot_id}")
         self._lock = threading.RLock()
         self._temp_dir: str | None = None
         if link_path is None:
@@ -121,7 +133,7 @@ class DeviceEmulator:
         self._slave: int | None = None
         self._device_path: str | None = None
         self._parser = FrameParser()
-        self._device = DeviceModel(self._config, boot_ms=self._now_ms())
+        self._device = DeviceModel(self._config, boot_ms=self._now_ms(), boot_id=boot_id)
         self._shaft_offsets = np.zeros(self._config.motor_count, dtype=np.int64)
         self._boot_until = 0.0
         self._pending: list[tuple[float, bytes]] = []
@@ -206,6 +218,11 @@ class DeviceEmulator:
             return self.positions + self._shaft_offsets
 
     @property
+    def boot_id(self) -> int:
+        with self._lock:
+            return self._device.boot_id
+
+    @property
     def moving(self) -> bool:
         """True while any motor has a speed, has not reached its target or has a moving target."""
         with self._lock:
@@ -273,10 +290,12 @@ class DeviceEmulator:
         self._write(noise)
 
     def reset(self) -> None:
-        """A firmware reset: the device reboots (handshake, enable, counters and step counters lost)."""
+        """A firmware reset: the device reboots (handshake, enable, counters and step counters lost; the
+        shafts stay where they are) with the next boot id."""
         with self._lock:
             self._shaft_offsets += self.positions
-            self._device = DeviceModel(self._config, boot_ms=self._now_ms())
+            boot_id = next_boot_id(self._device.boot_id)
+            self._device = DeviceModel(self._config, boot_ms=self._now_ms(), boot_id=boot_id)
             self._parser = FrameParser()
             self._pending.clear()
             self._delayed_targets.clear()  # received by the firmware that was reset: lost with it
@@ -381,7 +400,11 @@ class DeviceEmulator:
             frame.seq,
         )
         before = [_commanded(c) for c in device.channels]
+        counted = [c.position for c in device.channels]
         reply = device.handle(frame, self._now_ms())
+        if frame.msg_type == MsgType.SET_POSITION and reply.msg_type == MsgType.ACK:
+            # A SET_POSITION redefines the counters; the shafts stay where they are.
+            self._shaft_offsets += np.array(counted, dtype=np.int64) - [c.position for c in device.channels]
         if new_targets and reply.msg_type == MsgType.ACK:
             self.targets_received += 1
             if self.target_delay > 0.0 and not self._autostep:

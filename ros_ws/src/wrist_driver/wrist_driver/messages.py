@@ -11,8 +11,9 @@ import enum
 import struct
 from dataclasses import dataclass
 
-PROTOCOL_VERSION = 2
-"""2: SET_MOTION (targets with a velocity) and motion_lead_ms in HELLO_REPLY; 1 had neither."""
+PROTOCOL_VERSION = 3
+"""3: boot_id in HELLO_REPLY (which boot of the firmware answers); 2: SET_MOTION (targets with a velocity)
+and motion_lead_ms in HELLO_REPLY; 1 had neither."""
 
 
 class MsgType(enum.IntEnum):
@@ -83,8 +84,11 @@ class HelloReply:
     max_step_rate: int
     motion_lead_ms: int = 50
     """How long (ms) a SET_MOTION target keeps moving along its velocity without a newer command."""
+    boot_id: int = 1
+    """Which boot of the firmware this is (u32, chosen at boot: the Mega counts its boots in EEPROM). The
+    step counters are continuous only within one boot: the host trusts its saved counts on the same boot id."""
 
-    _FORMAT = struct.Struct("<BBBBBHHHH")
+    _FORMAT = struct.Struct("<BBBBBHHHHI")
 
     def encode(self) -> bytes:
         return self._FORMAT.pack(
@@ -95,6 +99,7 @@ class HelloReply:
             self.watchdog_ms,
             self.max_step_rate,
             self.motion_lead_ms,
+            self.boot_id,
         )
 
     @classmethod
@@ -105,14 +110,18 @@ class HelloReply:
                 f"HELLO_REPLY body must be {cls._FORMAT.size} bytes (protocol {PROTOCOL_VERSION}), got "
                 f"{len(body)} ({version})"
             )
-        version, major, minor, patch, motors, microsteps, watchdog_ms, max_rate, lead = cls._FORMAT.unpack(
-            body
+        version, major, minor, patch, motors, microsteps, watchdog_ms, max_rate, lead, boot = (
+            cls._FORMAT.unpack(body)
         )
-        return cls(version, (major, minor, patch), motors, microsteps, watchdog_ms, max_rate, lead)
+        return cls(version, (major, minor, patch), motors, microsteps, watchdog_ms, max_rate, lead, boot)
 
     @property
     def firmware_version_text(self) -> str:
         return ".".join(str(part) for part in self.firmware_version)
+
+    @property
+    def boot_id_text(self) -> str:
+        return f"{self.boot_id:#010x}"
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,17 @@
 // The firmware's portable core on the host: the same src/ files the Mega runs, with simulated steppers.
 //
 //   wrist_fw_host --selftest FILE      check the shared protocol vectors (test/vectors/protocol_vectors.txt)
-//   wrist_fw_host --pty [--link PATH]  serve the protocol on a new pseudo-terminal; prints "PTY <slave path>"
-//                                      on stdout (and points the symlink PATH at it), runs until SIGINT/SIGTERM
-//   wrist_fw_host --stdio              serve the protocol on stdin/stdout
+//   wrist_fw_host --pty [--link PATH] [--boot-id N]
+//                                      serve the protocol on a new pseudo-terminal; prints "PTY <slave path>"
+//                                      on stdout (and points the symlink PATH at it), runs until SIGINT/SIGTERM;
+//                                      N is the boot id in HELLO_REPLY (default 1: a board's first boot)
+//   wrist_fw_host --stdio [--boot-id N]  serve the protocol on stdin/stdout
 //   wrist_fw_host --script             answer script lines on stdin, one output line each, for differential
 //                                      tests against the Python implementation:
 //                                        parse <hex>   -> "<rejected> <wire of each frame>..." (fresh parser)
-//                                        reset         -> "ok" (a freshly booted device at t = 0)
+//                                        reset [<id>]  -> "ok" (a freshly booted device at t = 0, boot id <id>,
+//                                                         default 1)
+//                                        next_boot_id <n> -> the boot id after EEPROM counter value n
 //                                        send <hex>    -> the concatenated reply frames ("-" for none)
 //                                        advance <ms>  -> "ok" (per ms: plan, ticks, watchdog check)
 //                                        positions     -> the step count of each motor
@@ -79,6 +83,8 @@ Bytes wire_of(const Frame& frame) {
 
 // The device as the Mega's loop drives it: bytes in, replies out, rejected frames counted.
 struct Link {
+  explicit Link(uint32_t boot_id = wrist::FIRST_BOOT_ID) : device(0, boot_id) {}
+
   Device device;
   FrameParser parser;
   uint32_t now_ms = 0;
@@ -128,9 +134,10 @@ int selftest(const char* path) {
     if (t.empty()) continue;
     std::string problem;
     const std::string& kind = t[0];
-    if (kind == "session") {
+    if (kind == "session") {  // session <name> [<boot id>]
       delete session;
-      session = new Link();
+      session = new Link(t.size() > 2 ? static_cast<uint32_t>(strtoul(t[2].c_str(), nullptr, 10))
+                                      : wrist::FIRST_BOOT_ID);
       name = t[1];
       continue;
     }
@@ -229,8 +236,11 @@ int script() {
       std::cout << parser.rejected() << out << "\n";
     } else if (kind == "reset") {
       delete link;
-      link = new Link();
+      link = new Link(argument.empty() ? wrist::FIRST_BOOT_ID
+                                       : static_cast<uint32_t>(strtoul(argument.c_str(), nullptr, 10)));
       std::cout << "ok\n";
+    } else if (kind == "next_boot_id") {
+      std::cout << wrist::next_boot_id(static_cast<uint32_t>(strtoul(argument.c_str(), nullptr, 10))) << "\n";
     } else if (kind == "send") {
       std::cout << tohex(link->feed(unhex(argument))) << "\n";
     } else if (kind == "advance") {
@@ -258,8 +268,8 @@ uint64_t steady_ms() {
   return static_cast<uint64_t>(now.tv_sec) * 1000u + static_cast<uint64_t>(now.tv_nsec) / 1000000u;
 }
 
-int serve(int in_fd, int out_fd) {
-  Link link;
+int serve(int in_fd, int out_fd, uint32_t boot_id) {
+  Link link(boot_id);
   uint64_t start = steady_ms();
   uint8_t buffer[256];
   while (!stop_requested) {
@@ -287,7 +297,7 @@ int serve(int in_fd, int out_fd) {
   return 0;
 }
 
-int serve_pty(const char* link_path) {
+int serve_pty(const char* link_path, uint32_t boot_id) {
   int master = -1, slave = -1;
   char name[256];
   if (openpty(&master, &slave, name, nullptr, nullptr) != 0) {
@@ -308,7 +318,7 @@ int serve_pty(const char* link_path) {
   printf("PTY %s\n", name);
   fflush(stdout);
   // Our own slave descriptor stays open so the host may close and reopen the port (as the driver does).
-  int result = serve(master, master);
+  int result = serve(master, master, boot_id);
   if (link_path != nullptr) unlink(link_path);
   close(slave);
   close(master);
@@ -321,18 +331,35 @@ int main(int argc, char** argv) {
   signal(SIGINT, on_signal);
   signal(SIGTERM, on_signal);
   if (argc == 3 && strcmp(argv[1], "--selftest") == 0) return selftest(argv[2]);
-  if (argc >= 2 && strcmp(argv[1], "--pty") == 0) {
-    const char* link_path = (argc == 4 && strcmp(argv[2], "--link") == 0) ? argv[3] : nullptr;
-    if (argc != 2 && link_path == nullptr) {
-      fprintf(stderr, "usage: wrist_fw_host --pty [--link PATH]\n");
+  if (argc == 2 && strcmp(argv[1], "--script") == 0) return script();
+  if (argc >= 2 && (strcmp(argv[1], "--pty") == 0 || strcmp(argv[1], "--stdio") == 0)) {
+    const bool pty = strcmp(argv[1], "--pty") == 0;
+    const char* link_path = nullptr;
+    uint32_t boot_id = wrist::FIRST_BOOT_ID;
+    bool valid = true;
+    for (int i = 2; i < argc; i += 2) {
+      if (i + 1 >= argc) {
+        valid = false;
+      } else if (pty && strcmp(argv[i], "--link") == 0) {
+        link_path = argv[i + 1];
+      } else if (strcmp(argv[i], "--boot-id") == 0) {
+        char* end = nullptr;
+        unsigned long value = strtoul(argv[i + 1], &end, 0);
+        valid = valid && *end == '\0' && value >= 1 && value <= 0xFFFFFFFEUL;
+        boot_id = static_cast<uint32_t>(value);
+      } else {
+        valid = false;
+      }
+    }
+    if (!valid) {
+      fprintf(stderr, "usage: wrist_fw_host --pty [--link PATH] [--boot-id 1..4294967294] | --stdio [--boot-id N]\n");
       return 2;
     }
-    return serve_pty(link_path);
+    return pty ? serve_pty(link_path, boot_id) : serve(STDIN_FILENO, STDOUT_FILENO, boot_id);
   }
-  if (argc == 2 && strcmp(argv[1], "--stdio") == 0) return serve(STDIN_FILENO, STDOUT_FILENO);
-  if (argc == 2 && strcmp(argv[1], "--script") == 0) return script();
   fprintf(stderr,
-          "usage: wrist_fw_host --selftest VECTORS | --pty [--link PATH] | --stdio | --script\n"
+          "usage: wrist_fw_host --selftest VECTORS | --pty [--link PATH] [--boot-id N] | --stdio [--boot-id N] |"
+          " --script\n"
           "  (the wrist firmware's portable core with simulated steppers; see firmware/README.md)\n");
   return 2;
 }

@@ -5,10 +5,10 @@
 
 namespace wrist {
 
-// 2: SET_MOTION (targets with a velocity) and motion_lead_ms in HELLO_REPLY.
-const uint8_t PROTOCOL_VERSION = 2;
+// 3: boot_id in HELLO_REPLY. 2: SET_MOTION (targets with a velocity) and motion_lead_ms in HELLO_REPLY.
+const uint8_t PROTOCOL_VERSION = 3;
 const uint8_t FIRMWARE_MAJOR = 1;
-const uint8_t FIRMWARE_MINOR = 1;
+const uint8_t FIRMWARE_MINOR = 2;
 const uint8_t FIRMWARE_PATCH = 0;
 
 const uint8_t MOTOR_COUNT = 4;
@@ -36,5 +36,8 @@ const uint8_t MAX_BODY = MAX_PAYLOAD - 4;
 const uint8_t MAX_ENCODED = MAX_PAYLOAD + 2;
 
 const uint32_t BAUD_RATE = 115200;
+
+// The boot id of a board whose EEPROM boot counter was never written (erased: 0xFFFFFFFF).
+const uint32_t FIRST_BOOT_ID = 1;
 
 }  // namespace wrist

@@ -43,7 +43,9 @@ bool known_request(uint8_t type) { return type >= MSG_HEARTBEAT && type <= MSG_S
 
 }  // namespace
 
-Device::Device(uint32_t boot_ms) : boot_ms_(boot_ms), last_valid_ms_(boot_ms) {}
+uint32_t next_boot_id(uint32_t stored) { return stored >= 0xFFFFFFFEUL ? FIRST_BOOT_ID : stored + 1; }
+
+Device::Device(uint32_t boot_ms, uint32_t boot_id) : boot_ms_(boot_ms), boot_id_(boot_id), last_valid_ms_(boot_ms) {}
 
 void Device::handle(const Frame& request, uint32_t now_ms, Frame& reply) {
   last_valid_ms_ = now_ms;
@@ -79,6 +81,7 @@ void Device::dispatch(const Frame& request, uint32_t now_ms, Frame& reply) {
     p = write_u16(p, WATCHDOG_MS);
     p = write_u16(p, MAX_STEP_RATE);
     p = write_u16(p, MOTION_LEAD_MS);
+    p = write_u32(p, boot_id_);
     reply.length = static_cast<uint8_t>(p - reply.body);
     return;
   }

@@ -3,6 +3,8 @@
 // handle() answers each CRC-valid request with exactly one reply carrying its seq (ACK, NAK, HELLO_REPLY or
 // STATUS) and caches it, so a retransmission (same type and seq) is answered again without running twice.
 // check_watchdog() disables the motors once no valid frame came for WATCHDOG_MS. Times are milliseconds.
+// The boot id (HELLO_REPLY) tells the host which boot of the firmware it talks to: the step counters are
+// continuous within one boot only.
 #pragma once
 #include <stdint.h>
 
@@ -12,9 +14,15 @@
 
 namespace wrist {
 
+// The boot id after `stored` (the EEPROM boot counter; 0xFFFFFFFF = erased): 1, 2, ... 0xFFFFFFFE, then 1
+// again, never 0 nor the erased value. Mirror of device_model.next_boot_id.
+uint32_t next_boot_id(uint32_t stored);
+
 class Device {
  public:
-  explicit Device(uint32_t boot_ms = 0);
+  explicit Device(uint32_t boot_ms = 0, uint32_t boot_id = FIRST_BOOT_ID);
+  // Once at boot, before the first request (the Mega reads its boot counter from EEPROM in setup()).
+  void set_boot_id(uint32_t boot_id) { boot_id_ = boot_id; }
   // Answers one CRC-valid request frame (reply written to `reply`).
   void handle(const Frame& request, uint32_t now_ms, Frame& reply);
   // True on a new trip: motors disabled because the host went quiet.
@@ -35,6 +43,7 @@ class Device {
 
   Stepper channels_[MOTOR_COUNT];
   uint32_t boot_ms_;
+  uint32_t boot_id_;
   uint32_t last_valid_ms_;
   bool handshaken_ = false;
   bool enabled_ = false;

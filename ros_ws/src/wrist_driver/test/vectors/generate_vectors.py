@@ -50,9 +50,9 @@ class Writer:
     def comment(self, text: str) -> None:
         self.lines.append(f"# {text}")
 
-    def start(self, name: str) -> None:
-        self.session = Session()
-        self.lines.append(f"session {name}")
+    def start(self, name: str, boot_id: int | None = None) -> None:
+        self.session = Session() if boot_id is None else Session(boot_id)
+        self.lines.append(f"session {name}" + ("" if boot_id is None else f" {boot_id}"))
 
     def send(self, data: bytes) -> None:
         self.lines.append(f"  send {tohex(data)} {tohex(self.session.send(data))}")
@@ -234,9 +234,17 @@ def main() -> None:
     hello = wire(MsgType.HELLO, 1, encode_hello())
 
     out.start("handshake")
-    out.send(wire(MsgType.HELLO, 1, encode_hello(1)))  # the previous protocol version (no SET_MOTION)
-    out.send(wire(MsgType.HELLO, 4, encode_hello(3)))  # a later one
+    out.send(wire(MsgType.HELLO, 1, encode_hello(2)))  # the previous protocol version (no boot id)
+    out.send(wire(MsgType.HELLO, 5, encode_hello(1)))  # the first one (no SET_MOTION)
+    out.send(wire(MsgType.HELLO, 4, encode_hello(4)))  # a later one
     out.send(wire(MsgType.HELLO, 2, b""))  # no version byte
+    out.send(wire(MsgType.HELLO, 3, encode_hello()))  # boot id 1: the first boot of a board
+    out.end()
+
+    # The boot id is little-endian like every field; each HELLO of one boot reports the same id.
+    out.start("boot_id", 0x89ABCDEF)
+    out.send(wire(MsgType.HELLO, 1, encode_hello()))
+    out.send(wire(MsgType.SET_ENABLE, 2, encode_enable(True)))
     out.send(wire(MsgType.HELLO, 3, encode_hello()))
     out.end()
 

@@ -7,7 +7,7 @@ lowercase, ``-`` for no bytes, ``#`` starts a comment:
     cobs <raw> <encoded>
     frame <type> <seq> <body> <wire>                 wire = COBS(payload) 00
     parse <stream> <rejected> [<wire of each frame the parser yields>...]
-    session <name>                                    a fresh device booted at t = 0 ms
+    session <name> [<boot id>]                        a fresh device booted at t = 0 ms (boot id default 1)
       send <bytes fed to the device> <concatenated reply wire bytes, or ->
       advance <ms>                                    per ms: plan + step, then the watchdog check
       positions <step count of each motor>
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from wrist_driver.device_model import DeviceModel
+from wrist_driver.device_model import FIRST_BOOT_ID, DeviceModel
 from wrist_driver.framing import FrameParser, cobs_encode, crc16, encode_frame
 
 VECTORS = Path(__file__).with_name("protocol_vectors.txt")
@@ -36,8 +36,8 @@ def tohex(data: bytes) -> str:
 class Session:
     """A device model fed bytes the way the emulator feeds it, on a millisecond clock."""
 
-    def __init__(self) -> None:
-        self.device = DeviceModel(boot_ms=0)
+    def __init__(self, boot_id: int = FIRST_BOOT_ID) -> None:
+        self.device = DeviceModel(boot_ms=0, boot_id=boot_id)
         self.parser = FrameParser()
         self.now_ms = 0
 
@@ -98,7 +98,7 @@ def run_file(path: Path = VECTORS) -> tuple[int, list[str]]:
         kind = tokens[0]
         problem = None
         if kind == "session":
-            session, name = Session(), tokens[1]
+            session, name = Session(*(int(t) for t in tokens[2:3])), tokens[1]
             continue
         if kind == "end":
             session = None
