@@ -47,5 +47,9 @@ wrist_controller:
     # "desired" along the desired motion (the tracking error at the image carried unchanged), "measured"
     # along its own measured rate (the tracker's rate is noisy), "none".
     feedback_prediction: desired
+    # The driver's /wrist/motor_state older than this (s) means the commands do not reach the motors (driver
+    # inactive, disconnected or dead): the loop holds its integrals, reports it, and on return re-plans from the
+    # measured pose instead of jumping to where the reference went meanwhile. Its status arrives every 20 ms.
+    actuation_timeout: 0.25
     # Feedback older than this (s) puts the controller on hold: it repeats its last command, reports WARN.
     feedback_timeout: 0.25

@@ -107,3 +107,36 @@ def test_reference_interpolates_between_points():
 def test_bad_references_are_refused(times, positions, message):
     with pytest.raises(ReferenceError, match=message):
         SampledReference(["wrist_flexion", "wrist_deviation"], times, positions)
+
+
+def test_lost_actuation_holds_the_integral_and_replans_from_the_measured_pose(wrist):
+    """Commands that stop reaching the motors (no motor state for actuation_timeout): the loop says hold with
+    the reason, the integral stays where it was, and when the motors are back the desired motion starts from the
+    measured pose instead of jumping to where the reference went meanwhile."""
+    parameters = {**PARAMETERS, "ki": [100.0, 100.0], "actuation_timeout": 0.25}
+    loop = ControlLoop(wrist, "computed_torque", parameters)
+    loop.set_reference(SampledReference(["wrist_flexion", "wrist_deviation"], [0.0, 4.0], [[0, 0], [0.8, 0]]))
+    for k in range(50):  # 0.5 s with the motors answering and the wrist following
+        t = 0.01 * k
+        loop.update_actuation(t)
+        loop.update_feedback(t, loop.step(t).desired[0] if k else np.zeros(2), np.zeros(2))
+    integral = None
+    for k in range(50, 150):  # 1 s with no motor state; the wrist stays where it was
+        result = loop.step(0.01 * k)
+        loop.update_feedback(0.01 * k, np.array([0.02, 0.0]), np.zeros(2))
+        if result.mode == "hold" and integral is None:
+            integral = loop.controller.integral.copy()
+            assert 0.74 < 0.01 * k < 0.77  # 0.25 s after the last motor state
+    assert result.mode == "hold" and "do not reach the motors" in result.reason
+    assert loop.controller.integral == pytest.approx(integral)  # frozen through the outage
+    loop.update_actuation(1.5)
+    back = loop.step(1.5)
+    assert back.mode == "computed_torque" and not back.reason
+    assert back.desired[0][0] == pytest.approx(0.02, abs=1e-3)  # from the measured pose, not the reference's
+    assert loop.step(1.51).desired[1][0] <= 1.0 + 1e-9
+
+
+def test_without_any_motor_state_there_is_nothing_to_hold_for(wrist):
+    loop = ControlLoop(wrist, "computed_torque", {**PARAMETERS, "actuation_timeout": 0.25})
+    loop.update_feedback(5.0, np.zeros(2), np.zeros(2))
+    assert loop.step(5.0).mode == "computed_torque"

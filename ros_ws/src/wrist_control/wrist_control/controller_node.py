@@ -56,6 +56,7 @@ class ControllerNode(Node):
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.estimate_publisher = self.create_publisher(ModelEstimate, "~/model_estimate", 10)
         self.create_subscription(JointState, "/wrist/joint_states", self.on_joint_state, 10)
+        self.create_subscription(JointState, "/wrist/motor_state", self.on_motor_state, 10)
         # Keep all: a burst of references is counted one by one (a KEEP_LAST queue overwrote the excess of a
         # 200-reference burst unseen, and the middleware reported none of it lost); a reliable publisher that
         # outruns the node is held back instead.
@@ -100,7 +101,7 @@ class ControllerNode(Node):
         if name == "mode":
             self.loop.parameters = dict(self.parameters)
             self.loop.set_mode(value)
-        elif name in ("feedback_timeout",):
+        elif name in ("feedback_timeout", "actuation_timeout"):
             self.loop.parameters[name] = value
         else:
             self.loop.parameters = dict(self.parameters)
@@ -139,6 +140,9 @@ class ControllerNode(Node):
         else:
             stamp, self.feedback_stamp = self.now(), self.get_clock().now().to_msg()
         self.loop.update_feedback(stamp, angles, rates)
+
+    def on_motor_state(self, message: JointState) -> None:
+        self.loop.update_actuation(self.now())
 
     def on_reference(self, message: JointTrajectory) -> None:
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9

@@ -67,6 +67,8 @@ class ControlLoop:
         self.feedback: tuple[float, np.ndarray, np.ndarray] | None = None
         self.last_output: ControlOutput | None = None
         self.last_time: float | None = None
+        self.actuation_time: float | None = None  # last motor state (the driver's), None: never seen
+        self.actuation_lost = False
 
     def set_mode(self, mode: str) -> None:
         learned = getattr(self.controller, "adaptation", None)
@@ -149,10 +151,36 @@ class ControlLoop:
         if age > self.parameters["feedback_timeout"]:
             reason = f"joint states are {age:.3f} s old (limit {self.parameters['feedback_timeout']} s)"
             return StepResult("hold", desired, measured, self.last_output, reason)
+        outage = self._actuation_outage(t)
+        if outage:
+            self.actuation_lost = True
+        elif self.actuation_lost:
+            # The way to the motors is back: re-plan from where the wrist is, not where the reference went.
+            self.actuation_lost = False
+            self.governor.reset(self.feedback[1], None, t)
+            desired = self.governor.step(t, self._target(t))
         # Anti-windup: while the governor shapes the motion (a step, an infeasible reference), the error is the
         # rig catching up with a path it was never asked to hold; integrating it would overshoot the target.
-        integrate = not bool(self.governor.limited.any())
+        # While the commands do not reach the motors, the error is theirs to close, not the integral's.
+        integrate = not bool(self.governor.limited.any()) and not outage
         self.last_output = self.controller.step(desired, measured, dt, integrate=integrate)
+        if outage:
+            return StepResult("hold", desired, measured, self.last_output, outage)
         # Held by request (~/hold): still commanding, toward the held angles; the state says so.
         mode = "hold" if self.held_position is not None else self.mode
         return StepResult(mode, desired, measured, self.last_output, "")
+
+    def update_actuation(self, t: float) -> None:
+        """The motors reported their state at t (the driver's /wrist/motor_state): commands reach them."""
+        self.actuation_time = t
+
+    def _actuation_outage(self, t: float) -> str:
+        """Why the commands do not reach the motors ("" if they do, or if no motor state was ever seen: a
+        controller without a driver, e.g. under test, commands into the void but has nothing to hold for)."""
+        timeout = self.parameters.get("actuation_timeout", 0.0)
+        if self.actuation_time is None or not timeout > 0.0 or t - self.actuation_time <= timeout:
+            return ""
+        return (
+            f"no motor state for {t - self.actuation_time:.3f} s (limit {timeout} s): the commands do not reach "
+            "the motors; integrals frozen, the motion re-planned from the measured pose when they do"
+        )

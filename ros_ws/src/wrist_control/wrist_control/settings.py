@@ -78,6 +78,13 @@ SPECS = (
         choices=("desired", "measured", "none"),
     ),
     ParameterSpec(
+        "actuation_timeout",
+        "motor-state age (the driver's) beyond which the commands count as not reaching the motors; 0 = never",
+        minimum=0.0,
+        maximum=10.0,
+        unit="s",
+    ),
+    ParameterSpec(
         "feedback_timeout",
         "joint-state age that puts the loop on hold",
         minimum=0.001,
