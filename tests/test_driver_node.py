@@ -170,7 +170,7 @@ def test_unplug_reports_error_then_recovers_and_motion_resumes(driver, emulator)
     emulator.unplug()
     error = driver.wait_for_level(DiagnosticStatus.ERROR)
     assert "disconnected" in error.message
-    emulator.replug()
+    emulator.replug(reset=False)  # the same boot (a reboot needs a re-zero: test_driver_identity.py)
     driver.wait_for_level(DiagnosticStatus.OK)
     want = expected_steps([0.102])[0]
 
@@ -244,21 +244,6 @@ def test_an_inconsistent_mapping_parameter_is_refused_with_the_reason(driver):
 def test_a_runtime_parameter_is_accepted_while_active(driver):
     driver.activate()
     assert set_parameter(driver.probe, "command_timeout", 0.2).successful
-
-
-def test_a_firmware_reset_mid_run_is_counted_and_the_motors_re_enabled(driver, emulator):
-    driver.activate()
-    driver.send([0.099] * 5)
-    want = expected_steps([0.099])[0]
-    # The driver restores the step counts it last read, so let its view of the move settle first.
-    settled = want * 2 * math.pi / 1600
-    driver.motor_state.wait_for(
-        predicate=lambda m: abs(m.position[0] - settled) < 1e-9 and not any(m.velocity), timeout=10.0
-    )
-    emulator.reset()
-    wait_until(lambda: driver.value("device_resets") == "1", 10.0, "the reset counted in /diagnostics")
-    wait_until(lambda: emulator.enabled, 10.0, "motors enabled again")
-    assert emulator.positions[0] == want  # step count restored, not restarted at zero
 
 
 def test_garbage_on_the_line_is_counted_and_commands_still_arrive(driver, emulator):
@@ -353,7 +338,7 @@ def test_diagnostics_keep_their_rate_while_the_device_is_gone_or_hung(launch_nod
     emulator.faults = Faults(ignore_requests=True)
     start = ros_node.node.get_clock().now().nanoseconds * 1e-9
     frames = emulator.frames_received
-    emulator.replug()
+    emulator.replug(reset=False)
 
     def window():
         stamps = [stamp_seconds(a) for a in driver.diagnostics.snapshot() if stamp_seconds(a) >= start]

@@ -32,8 +32,12 @@ wrist_driver:
     # [configure] Heartbeat period when there is nothing else to send (s); well inside the firmware's 200 ms
     # watchdog.
     heartbeat_period: 0.05
-    # [configure] After a firmware reboot, restore the last step counts read (the shafts hold still while the
-    # drivers are unpowered); false = the device's counters restart at zero and the rig must be re-zeroed.
+    # [configure] After a reconnect, carry on with the device's step counts if it is the same boot of the
+    # firmware (HELLO_REPLY boot_id unchanged, uptime not gone back: its counters never stopped). Never onto
+    # another boot: after a reboot (or with another board on the port) the counters restart at 0 while the
+    # shafts may have moved, so the motors stay disabled and /diagnostics asks for a re-zero
+    # (/wrist_driver/zero), whatever this says. false = treat every reconnect like a reboot (re-zero after
+    # each). The name is historical: no old count is ever written onto a device (PROTOCOL.md, host recovery).
     restore_positions_after_reset: true
 
     # --- commands ---------------------------------------------------------------------------------

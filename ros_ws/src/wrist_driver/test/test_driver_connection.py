@@ -117,16 +117,136 @@ def test_close_during_a_reconnect_handshake_gives_up_at_once(emulator, connectio
     assert connection.snapshot().state == ConnectionState.CLOSED
 
 
-def test_unplugged_device_comes_back_and_the_motors_with_it(emulator, connection):
+def move_and_settle(emulator, connection, targets):
     connection.set_enabled(True)
-    wait_until(lambda: emulator.enabled, 5.0, "motors enabled")
+    connection.submit_targets(targets)
+    wait_until(
+        lambda: (
+            (status := connection.snapshot().status) is not None
+            and list(status.positions) == targets
+            and not emulator.moving
+        ),
+        5.0,
+        f"the motors at {targets}",
+    )
+
+
+def test_unplugged_device_of_the_same_boot_comes_back_and_the_motors_with_it(emulator, connection):
+    move_and_settle(emulator, connection, [40, -30, 0, 12])
     emulator.unplug()
     wait_until(lambda: connection.snapshot().state == ConnectionState.DISCONNECTED, 5.0, "the link lost")
-    emulator.replug(reset=True)
+    emulator.replug(reset=False)  # the USB link came back, the firmware kept running: the same boot
     wait_until(lambda: connection.snapshot().state == ConnectionState.CONNECTED, 5.0, "reconnected")
     wait_until(lambda: emulator.enabled, 5.0, "motors enabled again")
     snapshot = connection.snapshot()
     assert (snapshot.counters.disconnects, snapshot.counters.connects) == (1, 2)
+    assert (snapshot.counters.same_boot_reconnects, snapshot.counters.device_resets) == (1, 0)
+    assert snapshot.positions_known and snapshot.boot_id == emulator.boot_id
+    assert emulator.positions.tolist() == [40, -30, 0, 12]  # its own counts, nothing written over them
+
+
+def wait_for_status_polls(connection, count=5):
+    """``count`` more STATUS polls by the I/O thread: the supervision has had its chances to act."""
+    start = connection.snapshot().link_stats.get("requests", 0)
+    wait_until(
+        lambda: connection.snapshot().link_stats.get("requests", 0) >= start + count, 5.0, f"{count} polls"
+    )
+
+
+def test_a_rebooted_device_gets_no_old_counts_and_stays_off_until_zeroed(emulator, connection):
+    move_and_settle(emulator, connection, [40, -30, 0, 12])
+    shafts = emulator.shaft_steps.tolist()
+    boot = emulator.boot_id
+    emulator.unplug()
+    wait_until(lambda: connection.snapshot().state == ConnectionState.DISCONNECTED, 5.0, "the link lost")
+    emulator.replug(reset=True)  # the Mega rebooted: counters at 0, shafts where they were
+    wait_until(lambda: connection.snapshot().state == ConnectionState.CONNECTED, 5.0, "reconnected")
+    wait_for_status_polls(connection)
+    snapshot = connection.snapshot()
+    assert emulator.boot_id != boot and snapshot.boot_id == emulator.boot_id
+    assert not snapshot.positions_known
+    assert "rebooted or replaced" in snapshot.positions_problem and "re-zero" in snapshot.positions_problem
+    assert snapshot.counters.device_resets == 1
+    assert emulator.positions.tolist() == [0, 0, 0, 0]  # the old counts were not written onto the new boot
+    assert not emulator.enabled  # wanted on, but held off: the positions are unknown
+    with pytest.raises(DeviceConnectionError, match="positions unknown, re-zero needed"):
+        connection.set_enabled(True)
+    assert emulator.shaft_steps.tolist() == shafts
+    connection.zero([5, 5, 5, 5])  # the operator re-zeroed (the shafts are where they are)
+    assert connection.snapshot().positions_known
+    assert emulator.positions.tolist() == [5, 5, 5, 5] and emulator.shaft_steps.tolist() == shafts
+    connection.set_enabled(True)
+    wait_until(lambda: emulator.enabled, 5.0, "motors enabled after the zeroing")
+
+
+def test_another_board_on_the_same_path_gets_no_old_counts(emulator):
+    connection = DeviceConnection(
+        ConnectionSettings(port=emulator.port, reconnect_period=0.02, handshake_timeout=HANDSHAKE),
+        MotorMapping(),
+    )
+    connection.connect()
+    io = IoThread(connection)
+    try:
+        move_and_settle(emulator, connection, [25, 0, -25, 0])
+        emulator.unplug()
+        wait_until(lambda: connection.snapshot().state == ConnectionState.DISCONNECTED, 5.0, "the link lost")
+        with DeviceEmulator(emulator.port, seed=99) as other:  # another board answers on the same path
+            wait_until(lambda: connection.snapshot().state == ConnectionState.CONNECTED, 5.0, "reconnected")
+            wait_for_status_polls(connection)
+            snapshot = connection.snapshot()
+            assert snapshot.boot_id == other.boot_id != emulator.boot_id
+            assert not snapshot.positions_known and "replaced" in snapshot.positions_problem
+            assert other.positions.tolist() == [0, 0, 0, 0] and not other.enabled
+            assert other.handshaken
+    finally:
+        connection.close()
+        io.join()
+
+
+def test_a_reboot_between_two_connections_is_remembered(emulator):
+    """cleanup then configure: a new connection, told of the boot the last one knew, is not fooled."""
+    settings = ConnectionSettings(port=emulator.port, reconnect_period=0.02)
+    first = DeviceConnection(settings, MotorMapping())
+    first.connect()
+    record = first.boot_record()
+    first.close()
+    assert record.boot_id == emulator.boot_id and record.positions_known
+    emulator.reset()
+    second = DeviceConnection(settings, MotorMapping(), previous_boot=record)
+    second.connect()
+    try:
+        assert not second.snapshot().positions_known
+        assert second.boot_record().boot_id == emulator.boot_id
+        with pytest.raises(DeviceConnectionError, match="re-zero"):
+            second.set_enabled(True)
+    finally:
+        second.close()
+    third = DeviceConnection(settings, MotorMapping(), previous_boot=second.boot_record())
+    third.connect()  # the same boot as the second saw: still unknown, it was never zeroed
+    try:
+        assert not third.snapshot().positions_known
+    finally:
+        third.close()
+
+
+def test_with_restore_off_even_the_same_boot_needs_a_zero(emulator):
+    settings = ConnectionSettings(
+        port=emulator.port, reconnect_period=0.02, restore_positions_after_reset=False
+    )
+    connection = DeviceConnection(settings, MotorMapping())
+    connection.connect()
+    io = IoThread(connection)
+    try:
+        assert connection.snapshot().positions_known  # the first device is adopted
+        emulator.unplug()
+        wait_until(lambda: connection.snapshot().state == ConnectionState.DISCONNECTED, 5.0, "the link lost")
+        emulator.replug(reset=False)
+        wait_until(lambda: connection.snapshot().state == ConnectionState.CONNECTED, 5.0, "reconnected")
+        assert not connection.snapshot().positions_known
+        assert "restore_positions_after_reset is false" in connection.snapshot().positions_problem
+    finally:
+        connection.close()
+        io.join()
 
 
 class RacingPort:
@@ -176,7 +296,7 @@ def test_a_disable_racing_the_reconnect_is_applied_once_the_device_is_back(emula
         connection.set_enabled(True)
         emulator.unplug()
         wait_until(lambda: connection.snapshot().state == ConnectionState.DISCONNECTED, 5.0, "the link lost")
-        emulator.replug(reset=True)
+        emulator.replug(reset=False)  # the same boot: the reconnect enables the motors again
         wait_until(lambda: connection.snapshot().state == ConnectionState.CONNECTED, 5.0, "reconnected")
         wait_until(lambda: not emulator.enabled and emulator.handshaken, 5.0, "the motors disabled again")
         assert len(opened) == 2 and isinstance(opened[1], RacingPort) and opened[1]._on_enable is None

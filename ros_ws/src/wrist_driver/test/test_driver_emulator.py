@@ -168,10 +168,9 @@ def test_unplug_marks_the_connection_lost_and_replug_restores_it(emulator, conne
     assert connection.snapshot().counters.disconnects == 1
 
 
-def test_step_counts_are_restored_after_a_reboot(emulator, connection):
+def test_a_reboot_mid_run_is_noticed_and_the_old_counts_are_never_restored(emulator, connection):
     connection.set_enabled(True)
     connection.submit_targets([120, 0, 0, -80])
-    # The driver restores what it last read, so let its own view settle first.
     wait_until(
         lambda: (
             (status := connection.snapshot().status) is not None
@@ -183,12 +182,18 @@ def test_step_counts_are_restored_after_a_reboot(emulator, connection):
         "motion",
         connection.service,
     )
+    shafts = emulator.shaft_steps.tolist()
     emulator.reset()
     wait_until(
         lambda: connection.snapshot().counters.device_resets == 1, 5.0, "reboot noticed", connection.service
     )
-    assert emulator.positions.tolist() == [120, 0, 0, -80]
-    assert emulator.enabled
+    for _ in range(5):
+        connection.service()
+    assert emulator.positions.tolist() == [0, 0, 0, 0]  # the new boot's own counters, not the old counts
+    assert emulator.shaft_steps.tolist() == shafts
+    assert not emulator.enabled and not connection.snapshot().positions_known
+    connection.zero([120, 0, 0, -80])  # the operator knows better (or re-tensioned): zero where it is
+    assert emulator.enabled  # wanted on all along: enabled once the positions are defined again
 
 
 def test_a_watchdog_trip_is_counted_and_the_motors_re_enabled(emulator, connection):

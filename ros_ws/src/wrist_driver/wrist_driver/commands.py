@@ -1,12 +1,12 @@
 """Validation of tendon commands: a command becomes step targets and velocities, or a refusal with a reason.
 
-Refusal categories (each counted separately in /diagnostics; the node adds ``inactive`` and
-``disconnected`` for commands it cannot pass on): ``stale`` (header stamp too old, in the future,
-or zero), ``size`` (names, tensions and lengths differ in length, or length_rates / tension_rates are
-neither empty nor one per name), ``names`` (unknown or repeated tendon names, or a motor-driven tendon
-missing), ``not_finite`` (NaN or infinity in any field), ``tension`` (negative: tendons only pull),
-``travel`` (a spool would leave its travel range, at the command or where the device's extrapolation along
-the velocity takes it within its lead).
+Refusal categories (each counted separately in /diagnostics; the node adds ``inactive``, ``disconnected``
+and ``positions_unknown`` (after a device reboot, until re-zeroed) for commands it cannot pass on):
+``stale`` (header stamp too old, in the future, or zero), ``size`` (names, tensions and lengths differ in
+length, or length_rates / tension_rates are neither empty nor one per name), ``names`` (unknown or repeated
+tendon names, or a motor-driven tendon missing), ``not_finite`` (NaN or infinity in any field), ``tension``
+(negative: tendons only pull), ``travel`` (a spool would leave its travel range, at the command or where the
+device's extrapolation along the velocity takes it within its lead).
 
 The rates are the velocity feedforward (wrist_driver.mapping: θ̇ = (−l̇ + c Ṫ) / r); empty means zero, which
 makes the command a fixed target exactly as before they existed. A feedforward faster than the motors'
@@ -25,7 +25,17 @@ import numpy as np
 from wrist_driver.mapping import TENDON_NAMES, MotorMapping
 from wrist_driver.stepper import MOTION_LEAD_MS
 
-REFUSAL_CATEGORIES = ("inactive", "disconnected", "stale", "size", "names", "not_finite", "tension", "travel")
+REFUSAL_CATEGORIES = (
+    "inactive",
+    "disconnected",
+    "positions_unknown",
+    "stale",
+    "size",
+    "names",
+    "not_finite",
+    "tension",
+    "travel",
+)
 
 
 @dataclass(frozen=True)

@@ -7,10 +7,20 @@ transitions call :meth:`connect`, :meth:`set_enabled` and :meth:`close`.
 
 Recovery rules: a transport error or a request unanswered after all retries marks the link DISCONNECTED and
 the port is reopened every ``reconnect_period`` until a handshake succeeds (a stable /dev/serial/by-id path
-finds the device again after it re-enumerates). A NOT_READY refusal or a drop in the device's uptime means
-the firmware rebooted: the link re-handshakes, restores the last known step counts (the shafts did not move
-while unpowered), re-sends the limits and re-enables the motors if they should be enabled. A watchdog trip
-seen in STATUS is counted and, if the motors should be enabled, they are re-enabled.
+finds the device again after it re-enumerates). Every handshake reads the device's boot id (HELLO_REPLY):
+
+- the first device a connection (or the node before it: ``previous_boot``) ever sees is adopted with its step
+  counts, as at start-up;
+- the same boot (boot id unchanged, uptime not gone back) kept counting while the link was down: the host
+  carries on with the device's own counts (writing back its last reading, up to a status period old, would
+  be the error) and re-enables the motors if they should be enabled; with
+  ``restore_positions_after_reset`` false it treats even that as positions unknown;
+- another boot (a NOT_READY refusal, an uptime that went back, a new boot id: the firmware rebooted, or
+  another board answers on the port) never gets the old counts: its counters restart at 0 while the shafts
+  may have moved (turned by hand, or pulled by the tendons while the drivers were off). The positions are
+  then unknown: the motors stay disabled, :meth:`set_enabled` refuses, until :meth:`zero` defines them.
+
+A watchdog trip seen in STATUS is counted and, if the motors should be enabled, they are re-enabled.
 """
 
 from __future__ import annotations
@@ -46,6 +56,17 @@ class DeviceConnectionError(RuntimeError):
 
 
 @dataclass(frozen=True)
+class BootRecord:
+    """Which boot of the device the host knows and whether it trusts its step counts (carried over from one
+    connection to the next, so a cleanup and configure does not forget a reboot)."""
+
+    boot_id: int
+    uptime_ms: int
+    positions_known: bool
+    problem: str = ""  # why the positions are unknown
+
+
+@dataclass(frozen=True)
 class ConnectionSettings:
     port: str = "/dev/serial/by-id/usb-Arduino__www.arduino.cc__0042-if00"
     baud_rate: int = 115200
@@ -72,7 +93,8 @@ def open_serial(port: str, baud_rate: int) -> SerialPort:
 class ConnectionCounters:
     connects: int = 0
     disconnects: int = 0
-    device_resets: int = 0
+    device_resets: int = 0  # another boot than the one known: a reboot, or another board
+    same_boot_reconnects: int = 0  # reconnected to the boot it knew: step counts carried on
     watchdog_trips: int = 0
     re_enables: int = 0
     targets_sent: int = 0
@@ -94,6 +116,9 @@ class Snapshot:
     counters: ConnectionCounters
     last_error: str
     last_failure: str
+    boot_id: int | None = None
+    positions_known: bool = True
+    positions_problem: str = ""  # why not known: what to do about it
 
 
 class DeviceConnection:
@@ -113,12 +138,15 @@ class DeviceConnection:
         open_port: Callable[[str, int], SerialPort] = open_serial,
         clock: Callable[[], float] = time.monotonic,
         log: Callable[[str], None] = lambda _message: None,
+        warn: Callable[[str], None] | None = None,
+        previous_boot: BootRecord | None = None,
     ) -> None:
         self.settings = settings
         self.mapping = mapping
         self._open_port = open_port
         self._clock = clock
         self._log = log
+        self._warn = warn or log
         self._lock = threading.RLock()  # state; short critical sections only
         self._io_lock = threading.RLock()  # the installed link; held through its requests
         self._work = threading.Event()
@@ -131,7 +159,10 @@ class DeviceConnection:
         self._pending_targets: tuple[list[int], list[int]] | None = None  # (steps, millisteps/s)
         self._next_attempt = 0.0
         self._last_tx = 0.0
-        self._last_uptime: int | None = None
+        self._last_uptime: int | None = previous_boot.uptime_ms if previous_boot else None
+        self._boot_id: int | None = previous_boot.boot_id if previous_boot else None
+        self._positions_known = previous_boot.positions_known if previous_boot else True
+        self._positions_problem = previous_boot.problem if previous_boot else ""
         self._device_trips: int | None = None
         self._retired_stats: dict[str, int] = {}
         self._retired_crc_errors = 0
@@ -182,6 +213,9 @@ class DeviceConnection:
                 if enabled:
                     raise DeviceConnectionError(f"cannot enable the motors: link is {self._state.value}")
                 return
+            if enabled and not self._positions_known:
+                self._enabled_wanted = False
+                raise DeviceConnectionError(f"cannot enable the motors: {self._positions_problem}")
         with self._io_lock:
             with self._lock:
                 link = self._link if self._state == ConnectionState.CONNECTED else None
@@ -216,10 +250,22 @@ class DeviceConnection:
                 raise DeviceConnectionError(f"cannot zero: link is {self.state.value}")
             try:
                 link.set_position((1 << self.mapping.motor_count) - 1, list(positions))
-                self._refresh_status(link)
             except LinkError as error:
                 self._on_link_error(error)
                 raise DeviceConnectionError(f"zeroing failed: {error}") from error
+            with self._lock:
+                recovered = not self._positions_known
+                self._positions_known, self._positions_problem = True, ""
+            if recovered:
+                self._log(
+                    f"positions defined by zeroing at steps {list(positions)}: the motors may be enabled"
+                )
+            try:
+                self._refresh_status(link)
+                self._supervise(link)  # enables the motors if they are wanted (they were held off unknown)
+            except LinkError as error:
+                self._on_link_error(error)
+                raise DeviceConnectionError(f"zeroed, but the device stopped answering: {error}") from error
 
     def submit_motion(self, targets: list[int], velocities_msps: list[int]) -> None:
         """Queue step targets (steps) and their velocities (millisteps/s) for the I/O thread (SET_MOTION);
@@ -246,6 +292,15 @@ class DeviceConnection:
     def state(self) -> ConnectionState:
         with self._lock:
             return self._state
+
+    def boot_record(self) -> BootRecord | None:
+        """The boot the host knows (None before the first handshake): hand it to the next connection."""
+        with self._lock:
+            if self._boot_id is None:
+                return None
+            return BootRecord(
+                self._boot_id, self._last_uptime or 0, self._positions_known, self._positions_problem
+            )
 
     # -- I/O thread -----------------------------------------------------------------------------
     def service(self) -> float:
@@ -323,6 +378,9 @@ class DeviceConnection:
                 ),
                 self.last_error,
                 self.last_failure,
+                self._boot_id,
+                self._positions_known,
+                self._positions_problem,
             )
 
     # -- internals ------------------------------------------------------------------------------
@@ -367,7 +425,7 @@ class DeviceConnection:
                 raise DeviceConnectionError("; ".join(problems))
             link.max_retries = self.settings.max_retries
             try:
-                self._configure_device(link, after_reset=None)
+                self._configure_device(link, hello, rebooted=False)
             except LinkError as error:
                 raise DeviceConnectionError(
                     f"configuring the device after handshake failed: {error}"
@@ -417,33 +475,59 @@ class DeviceConnection:
         self._work.set()  # targets may be waiting; and supervision catches up with the enable wish
         self._log(f"connected to firmware {hello.firmware_version_text} on {self.settings.port}")
 
-    def _configure_device(self, link: DeviceLink, after_reset: bool | None) -> None:
-        """Limits, position restore after a reboot, and enable state; after_reset None = find out."""
-        with self._lock:
-            previous_status = self._status
-            previous_uptime = self._last_uptime
+    def _configure_device(self, link: DeviceLink, hello: HelloReply, rebooted: bool) -> None:
+        """After a HELLO: whose step counts to trust (module docstring), the limits, the enable state.
+
+        ``rebooted``: the device said so (NOT_READY, an uptime that went back) whatever its boot id; else the
+        boot id and the uptime decide.
+        """
         status = link.status()
         with self._lock:
-            self._last_uptime = status.uptime_ms
-        if after_reset is None:
-            after_reset = previous_uptime is not None and status.uptime_ms < previous_uptime
-        if after_reset:
+            known_boot, known_uptime = self._boot_id, self._last_uptime
+            self._boot_id, self._last_uptime, self._hello = hello.boot_id, status.uptime_ms, hello
+        same_boot = (
+            not rebooted
+            and known_boot == hello.boot_id
+            and (known_uptime is None or status.uptime_ms >= known_uptime)
+        )
+        if known_boot is None:
+            self._log(
+                f"device boot {hello.boot_id_text} (uptime {status.uptime_ms} ms): its step counts adopted"
+            )
+        elif same_boot:
+            with self._lock:
+                self.counters.same_boot_reconnects += 1
+            if self.settings.restore_positions_after_reset:
+                self._log(f"same device boot {hello.boot_id_text}: its step counts carried on")
+            else:
+                self._lose_positions(
+                    f"reconnected to device boot {hello.boot_id_text}: positions treated as unknown "
+                    "(restore_positions_after_reset is false), re-zero needed (/wrist_driver/zero)"
+                )
+        else:
             with self._lock:
                 self.counters.device_resets += 1
-            self._log("device rebooted: step counters were lost")
-            if self.settings.restore_positions_after_reset and previous_status is not None:
-                mask = (1 << self.mapping.motor_count) - 1
-                link.set_position(mask, list(previous_status.positions))
+            self._lose_positions(
+                f"device rebooted or replaced (boot id {known_boot:#010x} -> {hello.boot_id_text}, uptime "
+                f"{status.uptime_ms} ms, was {known_uptime} ms): positions unknown, re-zero needed "
+                "(/wrist_driver/zero); the old step counts are not restored onto another boot"
+            )
         n = self.mapping.motor_count
         link.set_limits([self.mapping.speed_limit_steps()] * n, [self.mapping.acceleration_limit_steps()] * n)
         with self._lock:
             self._device_trips = status.watchdog_trips
-            enable = self._enabled_wanted
+            enable = self._enabled_wanted and self._positions_known
         if enable:
             link.set_enable(True)
             with self._lock:
                 self.counters.re_enables += 1
         self._refresh_status(link)
+
+    def _lose_positions(self, problem: str) -> None:
+        """The device's step counts no longer describe the shafts: hold the motors off until zeroed."""
+        with self._lock:
+            self._positions_known, self._positions_problem = False, problem
+        self._warn(problem)
 
     def _reconnect(self) -> None:
         try:
@@ -496,8 +580,8 @@ class DeviceConnection:
         now = self._clock()
         with self._lock:
             rebooted = self._last_uptime is not None and status.uptime_ms < self._last_uptime
-            self._last_uptime = status.uptime_ms
-            if not rebooted:
+            if not rebooted:  # else the old uptime stays, for the reboot's handling to compare with
+                self._last_uptime = status.uptime_ms
                 self._status = status
                 self._status_time = now
                 self._last_tx = now
@@ -514,7 +598,7 @@ class DeviceConnection:
             if tripped:
                 self.counters.watchdog_trips += (status.watchdog_trips - self._device_trips) & 0xFFFF
             self._device_trips = status.watchdog_trips
-            wanted = self._enabled_wanted
+            wanted = self._enabled_wanted and self._positions_known
         if tripped:
             self._log(
                 f"firmware watchdog tripped (device count {status.watchdog_trips}): motors were disabled"
@@ -527,8 +611,8 @@ class DeviceConnection:
             self._refresh_status(link)
 
     def _handle_reboot(self, link: DeviceLink) -> None:
-        link.hello()
-        self._configure_device(link, after_reset=True)
+        hello = link.hello()
+        self._configure_device(link, hello, rebooted=True)
 
     def _on_link_error(self, error: LinkError) -> None:
         if isinstance(error, (LinkClosedError, LinkTimeoutError)):

@@ -1,10 +1,12 @@
 """What the driver reports on /diagnostics, computed without ROS from the connection snapshot and counters.
 
-Levels: ERROR while the device is disconnected or configure failed; WARN while unconfigured, when the
-firmware's watchdog has tripped and the motors are off, or when the last reply is older than ack_age_warn;
-OK otherwise. Every counter is reported, so nothing refused or failed goes unseen. ``motors_enabled`` is the
-last confirmed state of a connected device: false while disconnected (the firmware watchdog switches the
-motors off once the host goes quiet), whatever the last status said.
+Levels: ERROR while the device is disconnected or configure failed, or while active with the device's step
+positions unknown (a reboot: the motors are held off until re-zeroed); WARN while unconfigured, while
+inactive with the positions unknown, when the firmware's watchdog has tripped and the motors are off, or
+when the last reply is older than ack_age_warn; OK otherwise. Every counter is reported, so nothing refused
+or failed goes unseen. ``motors_enabled`` is the last confirmed state of a connected device: false while
+disconnected (the firmware watchdog switches the motors off once the host goes quiet), whatever the last
+status said.
 
 :class:`RetryLog` decides which failures of a retried action (autostart's configure) are worth a log line.
 """
@@ -69,6 +71,9 @@ def driver_report(
         status = snapshot.status
         if snapshot.state == ConnectionState.DISCONNECTED:
             level, message = Level.ERROR, f"device disconnected, reconnecting: {snapshot.last_error}"
+        elif not snapshot.positions_known:
+            level = Level.ERROR if lifecycle_state == "active" else Level.WARN
+            message = f"{snapshot.positions_problem}; motors held disabled"
         elif status is not None and status.watchdog_tripped and not status.enabled:
             level, message = Level.WARN, "firmware watchdog tripped: motors disabled"
         elif ack_age is not None and ack_age > ack_age_warn:
@@ -83,6 +88,8 @@ def driver_report(
             ("protocol_version", str(hello.protocol_version) if hello else ""),
             ("microsteps_per_rev", str(hello.microsteps_per_rev) if hello else ""),
             ("motion_lead_ms", str(hello.motion_lead_ms) if hello else ""),
+            ("boot_id", "" if snapshot.boot_id is None else f"{snapshot.boot_id:#010x}"),
+            ("positions_known", str(snapshot.positions_known).lower()),
             ("motors_enabled", str(bool(connected and status and status.enabled)).lower()),
             ("last_ack_age_s", "" if ack_age is None else f"{ack_age:.4f}"),
             ("crc_errors_host", str(snapshot.host_crc_errors)),
@@ -96,6 +103,7 @@ def driver_report(
             ("connects", str(snapshot.counters.connects)),
             ("disconnects", str(snapshot.counters.disconnects)),
             ("device_resets", str(snapshot.counters.device_resets)),
+            ("same_boot_reconnects", str(snapshot.counters.same_boot_reconnects)),
             ("targets_sent", str(snapshot.counters.targets_sent)),
             ("targets_superseded", str(snapshot.counters.targets_superseded)),
             ("targets_failed", str(snapshot.counters.targets_failed)),

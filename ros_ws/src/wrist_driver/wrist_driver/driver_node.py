@@ -42,6 +42,7 @@ from std_srvs.srv import Trigger
 
 from wrist_driver.commands import decide
 from wrist_driver.connection import (
+    BootRecord,
     ConnectionSettings,
     ConnectionState,
     DeviceConnection,
@@ -91,7 +92,9 @@ CONFIGURE = {
     "heartbeat_period": _descriptor(
         "heartbeat period when idle (s); below the watchdog", floating=(0.005, 0.15)
     ),
-    "restore_positions_after_reset": _descriptor("restore the last step counts after a firmware reboot"),
+    "restore_positions_after_reset": _descriptor(
+        "after a reconnect, carry on with the step counts of the same device boot (never of another boot)"
+    ),
     "motor_tendons": _descriptor("tendon number (1..5) driven by each motor"),
     "spool_radius": _descriptor("spool radius (m)", floating=(1e-4, 0.1)),
     "microsteps_per_rev": _descriptor("microsteps per shaft revolution", integer=(1, 256_000)),
@@ -163,6 +166,7 @@ class DriverNode(LifecycleNode):
         self.connection: DeviceConnection | None = None
         self.mapping: MotorMapping | None = None
         self.configure_error = ""
+        self._boot_record: BootRecord | None = None  # the device boot a previous configure knew
         self.commands = CommandCounters()
         self._io_thread: threading.Thread | None = None
         self._io_stop = threading.Event()
@@ -209,7 +213,13 @@ class DriverNode(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
             mapping, settings = build_mapping(self._values), build_settings(self._values)
-            connection = DeviceConnection(settings, mapping, log=self.get_logger().info)
+            connection = DeviceConnection(
+                settings,
+                mapping,
+                log=self.get_logger().info,
+                warn=self.get_logger().warning,
+                previous_boot=self._boot_record,
+            )
             hello = connection.connect()
         except (DeviceConnectionError, ValueError) as error:
             self.configure_error = str(error)
@@ -325,6 +335,7 @@ class DriverNode(LifecycleNode):
     def _close(self) -> None:
         self._io_stop.set()
         if self.connection is not None:
+            self._boot_record = self.connection.boot_record() or self._boot_record
             self.connection.close()  # disables the motors first; a reconnect under way gives up
         if self._io_thread is not None:
             self._io_thread.join(timeout=5.0)
@@ -385,8 +396,12 @@ class DriverNode(LifecycleNode):
                 decision.category, f"/wrist/tendon_command refused ({decision.category}): {decision.reason}"
             )
             return
-        if self.connection.snapshot().state != ConnectionState.CONNECTED:
+        snapshot = self.connection.snapshot()
+        if snapshot.state != ConnectionState.CONNECTED:
             self._refuse("disconnected", "/wrist/tendon_command refused: device disconnected, reconnecting")
+            return
+        if not snapshot.positions_known:
+            self._refuse("positions_unknown", f"/wrist/tendon_command refused: {snapshot.positions_problem}")
             return
         self.connection.submit_motion(list(decision.targets), list(decision.velocities))
         self.commands.accepted += 1
