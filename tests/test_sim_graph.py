@@ -116,3 +116,79 @@ def test_a_node_that_stops_answering_is_named_in_an_error_and_on_diagnostics(lau
     values = {kv.key: kv.value for kv in sim_status().values}
     assert int(values["tracker_timeouts"]) >= 1
     assert "aruco_tracker (tracker) did not answer within 2 s" in graph.log()
+
+
+@pytest.mark.timeout(400)
+def test_when_the_driver_comes_back_the_wrist_does_not_jump(launcher, ros_node, tmp_path):
+    """Issue 13: the controller kept integrating while the driver was inactive, and on reactivation the wrist
+    swung 13.7° → −6.7° in 0.6 s. Now it holds its integrals while no motor state comes and re-plans from the
+    measured pose: after reactivation the true angle stays within 1° of the controller's desired motion."""
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+
+    from wrist_interfaces.msg import ControllerState
+
+    link = tmp_path / "ttyWRIST"
+    runner = INSTALL / "wrist_bringup/lib/wrist_bringup/graph_runner"
+    graph = launcher.command(
+        [str(runner), "sim", "--set", f"wrist_sim.link_path={link}", "--set", f"wrist_driver.port={link}"],
+        "graph",
+    )
+    truth = ros_node.collect(JointState, "/sim/ground_truth")
+    states = ros_node.collect(ControllerState, "/wrist/controller_state")
+    motors = ros_node.collect(JointState, "/wrist/motor_state")
+
+    def alive_and(predicate):
+        assert graph.alive, f"the graph stopped:\n{graph.log()[-3000:]}"
+        return predicate()
+
+    wait_until(lambda: alive_and(lambda: len(motors.snapshot()) >= 5), 180.0, "the driver's motor states")
+    reference = ros_node.publisher(JointTrajectory, "/wrist/reference")
+    ros_node.wait_for_subscribers(reference, timeout=30.0)
+
+    def send(target, seconds):
+        message = JointTrajectory(joint_names=["wrist_flexion", "wrist_deviation"])
+        message.points = [JointTrajectoryPoint(positions=target, time_from_start=Duration(sec=seconds))]
+        message.header.stamp = truth.snapshot()[-1].header.stamp
+        reference.publish(message)
+
+    send([0.4, 0.0], 2)  # 23° of flexion
+    wait_until(
+        lambda: alive_and(lambda: abs(truth.snapshot()[-1].position[0] - 0.4) < np.deg2rad(1.0)),
+        180.0, "the wrist at 23° of flexion", interval=0.1,
+    )  # fmt: skip
+
+    def transition(transition_id):
+        request = ChangeState.Request(transition=Transition(id=transition_id))
+        response = ros_node.call(ChangeState, "/wrist_driver/change_state", request, timeout=30.0)
+        assert response.success, f"transition {transition_id} refused"
+
+    transition(Transition.TRANSITION_DEACTIVATE)
+    send([-0.2, 0.0], 1)  # the reference goes on while the commands reach nothing
+    wait_until(
+        lambda: alive_and(lambda: any(s.mode == "hold" for s in states.snapshot()[-20:])),
+        120.0, "the controller holding (no motor state)", interval=0.1,
+    )  # fmt: skip
+    held_at = truth.snapshot()[-1].header.stamp
+    held_ns = held_at.sec * 1_000_000_000 + held_at.nanosec
+    wait_until(
+        lambda: alive_and(lambda: _ns(truth.snapshot()[-1].header.stamp) > held_ns + 1_500_000_000),
+        120.0, "1.5 s of sim time held", interval=0.1,
+    )  # fmt: skip
+    back_ns = _ns(truth.snapshot()[-1].header.stamp)
+    transition(Transition.TRANSITION_ACTIVATE)
+    wait_until(
+        lambda: alive_and(lambda: _ns(truth.snapshot()[-1].header.stamp) > back_ns + 3_000_000_000),
+        120.0, "3 s of sim time after reactivation", interval=0.1,
+    )  # fmt: skip
+    desired = {_ns(s.header.stamp): s.desired_positions[0] for s in states.snapshot() if s.desired_positions}
+    after = [(_ns(m.header.stamp), desired[_ns(m.header.stamp)], m.position[0]) for m in truth.snapshot()
+             if _ns(m.header.stamp) > back_ns and _ns(m.header.stamp) in desired]  # fmt: skip
+    assert len(after) > 100
+    worst = max(abs(d - true) for _, d, true in after)
+    assert worst < np.deg2rad(1.0), f"the true angle strayed {np.rad2deg(worst):.2f}° from the desired motion"
+    assert abs(after[-1][2] - (-0.2)) < np.deg2rad(1.0)  # and it got to the new reference
+
+
+def _ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec

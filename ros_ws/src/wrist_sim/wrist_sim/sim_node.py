@@ -364,7 +364,8 @@ class SimNode(Node):
                         f"controller after /clock did; this run is not reproducible ({self.feedback_races} so far)",
                         throttle_duration_sec=5.0,
                     )
-                if acknowledged and commanded:
+                # A driver that disabled the motors (deactivated, or lost the link) forwards nothing: no wait.
+                if acknowledged and commanded and rig.emulator.enabled:
                     commands_expected += 1
                     reached = monitor.wait(
                         "driver",
