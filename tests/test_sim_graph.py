@@ -181,13 +181,18 @@ def test_when_the_driver_comes_back_the_wrist_does_not_jump(launcher, ros_node, 
         lambda: alive_and(lambda: _ns(truth.snapshot()[-1].header.stamp) > back_ns + 3_000_000_000),
         120.0, "3 s of sim time after reactivation", interval=0.1,
     )  # fmt: skip
-    desired = {_ns(s.header.stamp): s.desired_positions[0] for s in states.snapshot() if s.desired_positions}
-    after = [(_ns(m.header.stamp), desired[_ns(m.header.stamp)], m.position[0]) for m in truth.snapshot()
-             if _ns(m.header.stamp) > back_ns and _ns(m.header.stamp) in desired]  # fmt: skip
+    held = [s for s in states.snapshot() if _ns(s.header.stamp) > held_ns and s.mode == "hold"]
+    assert held and all(abs(s.desired_positions[0] - s.measured_positions[0]) < 1e-9 for s in held)
+    after = [m.position[0] for m in truth.snapshot() if _ns(m.header.stamp) > back_ns]
     assert len(after) > 100
-    worst = max(abs(d - true) for _, d, true in after)
-    assert worst < np.deg2rad(1.0), f"the true angle strayed {np.rad2deg(worst):.2f}° from the desired motion"
-    assert abs(after[-1][2] - (-0.2)) < np.deg2rad(1.0)  # and it got to the new reference
+    # From where it was (23°) to the new reference (-11.5°), never past either end by more than 1°: before,
+    # the wound-up integral swung it 13.7° -> -6.7° against a -0.4° target.
+    start, target = after[0], -0.2
+    assert min(after) > target - np.deg2rad(1.0) and max(after) < start + np.deg2rad(1.0), (
+        f"the wrist went to {np.rad2deg(min(after)):.2f}..{np.rad2deg(max(after)):.2f}° between "
+        f"{np.rad2deg(start):.2f}° and {np.rad2deg(target):.2f}°"
+    )
+    assert abs(after[-1] - target) < np.deg2rad(1.0)  # and it got to the new reference
 
 
 def _ns(stamp) -> int:

@@ -128,6 +128,7 @@ def test_lost_actuation_holds_the_integral_and_replans_from_the_measured_pose(wr
             integral = loop.controller.integral.copy()
             assert 0.74 < 0.01 * k < 0.77  # 0.25 s after the last motor state
     assert result.mode == "hold" and "do not reach the motors" in result.reason
+    assert result.desired[0] == pytest.approx([0.02, 0.0])  # the desired motion waits where the wrist is
     assert loop.controller.integral == pytest.approx(integral)  # frozen through the outage
     loop.update_actuation(1.5)
     back = loop.step(1.5)

@@ -153,7 +153,10 @@ class ControlLoop:
             return StepResult("hold", desired, measured, self.last_output, reason)
         outage = self._actuation_outage(t)
         if outage:
+            # Nothing moves the wrist: the desired motion stays where it is (and starts from there on return).
             self.actuation_lost = True
+            self.governor.reset(self.feedback[1], None, t)
+            desired = (self.feedback[1].copy(), np.zeros(2), np.zeros(2))
         elif self.actuation_lost:
             # The way to the motors is back: re-plan from where the wrist is, not where the reference went.
             self.actuation_lost = False
