@@ -139,6 +139,17 @@ class ControlLoop:
             return StepResult("disabled", None, None, None, "no joint state received yet")
         age = t - self.feedback[0]
         desired = self._desired(t)
+        outage = self._actuation_outage(t)
+        if outage:
+            # Nothing moves the wrist: the desired motion stays where it is (and starts from there on return).
+            self.actuation_lost = True
+            self.governor.reset(self.feedback[1], None, t)
+            desired = (self.feedback[1].copy(), np.zeros(2), np.zeros(2))
+        elif self.actuation_lost:
+            # The way to the motors is back: re-plan from where the wrist is, not where the reference went.
+            self.actuation_lost = False
+            self.governor.reset(self.feedback[1], None, t)
+            desired = self.governor.step(t, self._target(t))
         angles, rates = self.feedback[1], self.feedback[2]
         prediction = self.parameters.get("feedback_prediction", "desired")
         if prediction != "none" and age > 0.0 and desired is not None:
@@ -151,17 +162,6 @@ class ControlLoop:
         if age > self.parameters["feedback_timeout"]:
             reason = f"joint states are {age:.3f} s old (limit {self.parameters['feedback_timeout']} s)"
             return StepResult("hold", desired, measured, self.last_output, reason)
-        outage = self._actuation_outage(t)
-        if outage:
-            # Nothing moves the wrist: the desired motion stays where it is (and starts from there on return).
-            self.actuation_lost = True
-            self.governor.reset(self.feedback[1], None, t)
-            desired = (self.feedback[1].copy(), np.zeros(2), np.zeros(2))
-        elif self.actuation_lost:
-            # The way to the motors is back: re-plan from where the wrist is, not where the reference went.
-            self.actuation_lost = False
-            self.governor.reset(self.feedback[1], None, t)
-            desired = self.governor.step(t, self._target(t))
         # Anti-windup: while the governor shapes the motion (a step, an infeasible reference), the error is the
         # rig catching up with a path it was never asked to hold; integrating it would overshoot the target.
         # While the commands do not reach the motors, the error is theirs to close, not the integral's.
