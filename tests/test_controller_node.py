@@ -217,3 +217,25 @@ def test_a_backward_jump_of_sim_time_drops_the_reference(launch_node, ros_node):
 
     wait_until(restarted, 30.0, "the desired flexion back at the held pose after the jump", interval=0.01)
     assert "the clock jumped by -" in process.log() and process.alive
+
+
+def test_a_combination_of_parameters_that_cannot_work_is_refused_and_nothing_changes(launch_node, ros_node):
+    """Issue 11: min_tension 50 N (in range alone, above max_tension 40 N) raised inside the callback and
+    killed the controller, and its own copy kept 50 while ROS kept 2. Now it is refused with the reason."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParameters
+
+    process = launch_node("wrist_control", "controller_node")
+    value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=50.0)
+    request = SetParameters.Request(parameters=[Parameter(name="min_tension", value=value)])
+    response = ros_node.call(SetParameters, "/wrist_controller/set_parameters", request, timeout=30.0)
+    assert not response.results[0].successful
+    assert "min_tension (50.0 N) must be below max_tension (40.0 N)" in response.results[0].reason
+    kept = ros_node.call(GetParameters, "/wrist_controller/get_parameters",
+                         GetParameters.Request(names=["min_tension"]), timeout=30.0)  # fmt: skip
+    assert kept.values[0].double_value == 2.0
+    commands = ros_node.collect(TendonCommand, "/wrist/tendon_command")
+    feedback = ros_node.publisher(JointState, "/wrist/joint_states")
+    ros_node.wait_for_subscribers(feedback, timeout=30.0)
+    _feed(ros_node, feedback, commands, "a tendon command after the refusal")
+    assert min(commands.snapshot()[-1].tensions) >= 2.0 - 1e-9 and process.alive

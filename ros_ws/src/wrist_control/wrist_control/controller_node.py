@@ -34,7 +34,7 @@ class ControllerNode(Node):
             self,
             SPECS,
             package_defaults("wrist_control", "wrist_controller", SPECS),
-            on_change=self.on_parameter_change,
+            on_changes=self.on_parameter_changes,
         )
         self.model = WristModel.from_yaml(self.parameters["wrist_config"] or None)
         self.loop = ControlLoop(self.model, self.parameters["mode"], self.parameters)
@@ -96,16 +96,12 @@ class ControllerNode(Node):
             "holding the next measured pose until a new /wrist/reference"
         )
 
-    def on_parameter_change(self, name: str, value) -> None:
-        self.parameters[name] = value
-        if name == "mode":
-            self.loop.parameters = dict(self.parameters)
-            self.loop.set_mode(value)
-        elif name in ("feedback_timeout", "actuation_timeout"):
-            self.loop.parameters[name] = value
-        else:
-            self.loop.parameters = dict(self.parameters)
-            self.loop.set_mode(self.loop.mode)  # rebuild the law with the new gains or bounds
+    def on_parameter_changes(self, changes: dict) -> None:
+        """New values at run time: the law is rebuilt with them first and swapped in only if that works (a
+        ValueError, e.g. min_tension above max_tension, refuses them all and leaves the running law as it is)."""
+        candidate = {**self.parameters, **changes}
+        self.loop.configure(candidate["mode"], candidate)
+        self.parameters = candidate
 
     def refuse(self, counter: str, reason: str) -> None:
         self.counters[counter] += 1

@@ -71,15 +71,29 @@ class ControlLoop:
         self.actuation_lost = False
 
     def set_mode(self, mode: str) -> None:
+        self.configure(mode, self.parameters)
+
+    def configure(self, mode: str, parameters: dict) -> None:
+        """Another law or new parameters: everything is built first, then swapped in; a ValueError (a
+        combination that cannot work) leaves the loop exactly as it was."""
+        if not parameters["min_tension"] < parameters["max_tension"]:
+            raise ValueError(
+                f"min_tension ({parameters['min_tension']} N) must be below max_tension "
+                f"({parameters['max_tension']} N)"
+            )
+        controller = build_controller(self.model, mode, parameters)
+        ReferenceGovernor(parameters["max_rate"], parameters["max_acceleration"])  # checks the bounds
         learned = getattr(self.controller, "adaptation", None)
-        self.controller = build_controller(self.model, mode, self.parameters)
-        adaptation = getattr(self.controller, "adaptation", None)
+        adaptation = getattr(controller, "adaptation", None)
         if learned is not None and adaptation is not None:  # new gains or bounds: keep what was learned
             adaptation.theta, adaptation.covariance = learned.theta.copy(), learned.covariance.copy()
             adaptation.samples = learned.samples
-        self.mode = mode
-        self.governor.max_rate = float(self.parameters["max_rate"])
-        self.governor.max_acceleration = float(self.parameters["max_acceleration"])
+        if mode == self.mode:
+            controller.integral = np.clip(self.controller.integral, -controller.integral_limit,
+                                          controller.integral_limit)  # fmt: skip
+        self.controller, self.mode, self.parameters = controller, mode, dict(parameters)
+        self.governor.max_rate = float(parameters["max_rate"])
+        self.governor.max_acceleration = float(parameters["max_acceleration"])
 
     def restart(self) -> None:
         """Forget the reference, the hold, the feedback and the law's integrals (a jump of the clock: a reference

@@ -32,6 +32,7 @@ def declare(
     specs: tuple[ParameterSpec, ...],
     defaults: dict[str, Any],
     on_change: Callable[[str, Any], None] | None = None,
+    on_changes: Callable[[dict[str, Any]], None] | None = None,
 ) -> dict[str, Any]:
     """Declare every spec with a descriptor; refuse bad runtime values with the spec's reason.
 
@@ -65,10 +66,17 @@ def declare(
             reason = spec.check(value)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
+        changes = {p.name: by_name[p.name].coerce(p.value) for p in parameters if p.name in by_name}
+        if on_changes is not None and changes:
+            # All at once, before ROS keeps them: a combination the node cannot use (min_tension above
+            # max_tension) is refused here with its reason, and neither ROS nor the node keeps any of it.
+            try:
+                on_changes(changes)
+            except ValueError as error:
+                return SetParametersResult(successful=False, reason=str(error))
         if on_change is not None:
-            for parameter in parameters:
-                if parameter.name in by_name:
-                    on_change(parameter.name, by_name[parameter.name].coerce(parameter.value))
+            for name, value in changes.items():
+                on_change(name, value)
         return SetParametersResult(successful=True)
 
     node.add_on_set_parameters_callback(validate)
