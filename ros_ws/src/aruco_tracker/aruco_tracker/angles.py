@@ -25,9 +25,22 @@ class WristAngles:
 
 def base_to_tip(T_cam_base_body: np.ndarray, T_cam_hand_body: np.ndarray, layout: Layout) -> np.ndarray:
     """T_base_tip from the two bodies' poses and the fixed transforms body -> disc of the layout."""
-    T_cam_disc1 = T_cam_base_body @ invert(layout.bodies["base"].T_disc_body)
-    T_cam_disc5 = T_cam_hand_body @ invert(layout.bodies["hand"].T_disc_body)
-    return invert(T_cam_disc1) @ T_cam_disc5
+    return base_to_tip_with(
+        T_cam_base_body,
+        T_cam_hand_body,
+        invert(layout.bodies["base"].T_disc_body),
+        invert(layout.bodies["hand"].T_disc_body),
+    )
+
+
+def base_to_tip_with(
+    T_cam_base_body: np.ndarray,
+    T_cam_hand_body: np.ndarray,
+    T_base_body_disc1: np.ndarray,
+    T_hand_body_disc5: np.ndarray,
+) -> np.ndarray:
+    """``base_to_tip`` with the bodies' disc transforms inverted beforehand (they are constants)."""
+    return invert(T_cam_base_body @ T_base_body_disc1) @ (T_cam_hand_body @ T_hand_body_disc5)
 
 
 def angles_from_transform(T_base_tip: np.ndarray) -> WristAngles:

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from aruco_tracker.edge_refinement import refine_corners_checked
-from aruco_tracker.marker_check import MarkerChecker
+from aruco_tracker.edge_refinement import refine_corners_checked, refine_corners_contrast
+from aruco_tracker.marker_check import MAX_MISFIT, MarkerChecker
 
 CORNER_REFINEMENT = {
     "none": cv2.aruco.CORNER_REFINE_NONE,
@@ -152,3 +152,27 @@ class MarkerDetector:
             corners, damaged = refine_corners_checked(gray, corners, self.dictionary.markerSize + 2)
             damaged |= self.checker.damaged(gray, ids, corners)
         return ids, corners, damaged
+
+    @property
+    def can_track(self) -> bool:
+        """Whether ``track_checked`` can place markers from predicted corners (the "edges" refinement: the
+        others need the detector's corners)."""
+        return self.settings.corner_refinement == "edges"
+
+    def track_checked(
+        self, gray: np.ndarray, ids: np.ndarray, predicted: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Markers of known ``ids`` (N,) near ``predicted`` corners (N, 4, 2) px, without the detector: the
+        corners refined from those by the edge fits (within 2 px of them), whether each marker looks partly
+        hidden (as in ``detect_checked``), whether each reads as its id (``MarkerChecker.inspect``), and its
+        weakest edge profile's relative contrast (``edge_refinement.refine_corners_contrast``)."""
+        if not self.can_track:
+            raise ValueError(
+                f"markers cannot be tracked with corner_refinement '{self.settings.corner_refinement}'"
+            )
+        # one pass, the levels read at the crossings: from corners this near, a second changes nothing
+        corners, damaged, weakest = refine_corners_contrast(
+            gray, np.asarray(predicted, dtype=np.float64), self.dictionary.markerSize + 2, passes=1, near=True
+        )
+        misfits, decodes = self.checker.inspect(gray, ids, corners)
+        return corners, damaged | (misfits > MAX_MISFIT), decodes, weakest

@@ -23,8 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aruco_tracker.angles import WristAngles
-from aruco_tracker.geometry import log_so3
-from aruco_tracker.pose import BodyPose
+from aruco_tracker.pose import BodyPose, rotation_between
 
 #: rejection reasons, in the order the gates are applied
 REASONS = ("reprojection", "range", "jump")
@@ -116,7 +115,7 @@ def check_jump(
         return None
     interval = stamp - previous_stamp
     allowed = settings.max_wrist_rate * interval + settings.jump_tolerance
-    turned = float(np.linalg.norm(log_so3(previous.T_base_tip[:3, :3].T @ angles.T_base_tip[:3, :3])))
+    turned = rotation_between(previous.T_base_tip[:3, :3], angles.T_base_tip[:3, :3])  # |log(R_prevᵀ R)|
     if turned <= allowed:
         return None
     return Rejection(

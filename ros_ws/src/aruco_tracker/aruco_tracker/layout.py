@@ -43,6 +43,11 @@ class Marker:
         """(4, 3) corners in the body frame (m), ArUco order."""
         return self.corners_in_marker @ self.T_body_marker[:3, :3].T + self.T_body_marker[:3, 3]
 
+    @cached_property
+    def normal_and_centre(self) -> np.ndarray:
+        """(2, 3) the marker's normal (its z axis) and its centre in the body frame (m)."""
+        return np.array([self.T_body_marker[:3, 2], self.T_body_marker[:3, 3]])
+
 
 @dataclass(frozen=True)
 class Body:

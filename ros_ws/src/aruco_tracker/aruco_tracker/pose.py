@@ -10,9 +10,10 @@ non-planar, body). The fit with the lowest RMS reprojection error wins (the othe
 of any one); when two fit alike (a body seen through one small marker) the one nearer the previous pose wins
 (temporal consistency).
 
-Body, tracking (a pose from the previous frame, two or more usable markers): that pose seeds the
-Levenberg–Marquardt fit directly; the result is kept only if it reprojects within ``TRACKING_MAX_RMS`` with no
-outlier marker and the same markers usable from the new pose, else the frame goes through acquisition.
+Body, tracking (a pose from the previous frame or predicted from the frames before, two or more usable
+markers): that pose seeds the fit directly (Gauss–Newton on the weighted error: ``refine_body``'s ``near``);
+the result is kept only if it reprojects within ``TRACKING_MAX_RMS`` with no outlier marker and the same
+markers usable from the new pose, else the frame goes through acquisition.
 
 In both, markers seen obliquely are left out, those nearly so weigh less (``corner_weights``), and partly
 hidden markers are dropped by their reprojection error (see ``solve_body``).
@@ -20,12 +21,14 @@ hidden markers are dropped by their reprojection error (see ``solve_body``).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
-from aruco_tracker.geometry import invert, log_so3, transform
+from aruco_tracker.geometry import invert, transform
 from aruco_tracker.layout import Body, CameraModel, Marker
 
 #: two candidates whose reprojection errors are within this ratio are treated as ambiguous
@@ -36,6 +39,10 @@ MAX_ROTATION_JUMP = np.radians(45.0)
 PLAUSIBLE_RATIO = 5.0
 #: a fit seeded by the previous pose is trusted up to this RMS reprojection error (px)
 TRACKING_MAX_RMS = 1.0
+#: a body is fitted through its markers seen within PREFERRED_VIEWING_ANGLE of face-on, or, if it has none,
+#: within MAX_VIEWING_ANGLE (``solve_body``'s defaults, rad)
+PREFERRED_VIEWING_ANGLE = float(np.radians(60.0))
+MAX_VIEWING_ANGLE = float(np.radians(75.0))
 
 
 @dataclass(frozen=True)
@@ -75,15 +82,25 @@ class BodyPose:
         one marker, whose 8 coordinates leave only 2 to show a bad corner)."""
         if not self.marker_errors:
             return float("inf")
-        errors = np.array([self.marker_errors[i] for i in self.marker_ids])
-        weights = np.array([self.marker_weights.get(i, 1.0) for i in self.marker_ids])
-        weighted = float(np.sqrt(np.sum(weights * errors**2) / np.sum(weights)))
-        coordinates = 8 * len(errors)
-        return weighted * float(np.sqrt(coordinates / (coordinates - 6)))
+        # a handful of markers: plain floats (numpy's per-call cost is ten times the arithmetic)
+        weights = [self.marker_weights.get(i, 1.0) for i in self.marker_errors]
+        squares = sum(w * (e * e) for w, e in zip(weights, self.marker_errors.values(), strict=True))
+        weighted = math.sqrt(squares / sum(weights))
+        coordinates = 8 * len(weights)
+        return weighted * math.sqrt(coordinates / (coordinates - 6))
 
 
 def _to_transform(rvec: np.ndarray, tvec: np.ndarray) -> np.ndarray:
-    return transform(cv2.Rodrigues(np.asarray(rvec, float).reshape(3))[0], np.asarray(tvec, float).reshape(3))
+    T = np.eye(4)
+    T[:3, :3] = cv2.Rodrigues(np.asarray(rvec, float).reshape(3))[0]
+    T[:3, 3] = np.asarray(tvec, float).reshape(3)
+    return T
+
+
+def rotation_between(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """The angle (rad, in [0, π]) of the rotation from ``R_a`` to ``R_b``: |log(R_aᵀ R_b)|, from the trace."""
+    cosine = 0.5 * (float((R_a * R_b).sum()) - 1.0)  # trace(R_aᵀ R_b) = Σ R_a ∘ R_b
+    return math.acos(min(1.0, max(-1.0, cosine)))
 
 
 def _project(object_points: np.ndarray, T_cam_object: np.ndarray, camera: CameraModel) -> np.ndarray:
@@ -119,9 +136,12 @@ def _ippe(object_points, image_points, K, D, method) -> list[tuple[np.ndarray, f
     count, rvecs, tvecs, errors = cv2.solvePnPGeneric(
         object_points.reshape(-1, 1, 3), image_points.reshape(-1, 1, 2), K, D, flags=method
     )
-    errors = np.asarray(errors, dtype=float).reshape(-1)
-    poses = [(_to_transform(rvecs[index], tvecs[index]), float(errors[index])) for index in range(int(count))]
-    finite = [(T, error) for T, error in poses if np.isfinite(error) and np.all(np.isfinite(T))]
+    errors = np.asarray(errors, dtype=float).reshape(-1).tolist()
+    finite = []
+    for index in range(int(count)):
+        T = _to_transform(rvecs[index], tvecs[index])
+        if math.isfinite(errors[index]) and np.isfinite(T).all():
+            finite.append((T, errors[index]))
     return sorted(finite, key=lambda candidate: candidate[1])
 
 
@@ -186,8 +206,13 @@ def choose_candidate(
     if previous is None:
         return best
 
+    distances: dict[int, float] = {}
+
     def rotation_distance(candidate):
-        return float(np.linalg.norm(log_so3(previous[:3, :3].T @ candidate[0][:3, :3])))
+        key = id(candidate)
+        if key not in distances:
+            distances[key] = rotation_between(previous[:3, :3], candidate[0][:3, :3])
+        return distances[key]
 
     ambiguous = [
         candidate for candidate in candidates if candidate[1] <= AMBIGUITY_RATIO * max(best[1], 1e-3)
@@ -235,78 +260,117 @@ def corner_weights(angles: np.ndarray) -> np.ndarray:
     """Weights of markers' corners in a body fit, given their viewing angles (rad): 1 face-on, smoothly less
     beyond ``WEIGHT_TAPER_FROM`` (cos⁴ of the way to ``WEIGHT_TAPER_TO``), ``MIN_WEIGHT`` from there on."""
     progress = (np.asarray(angles, float) - WEIGHT_TAPER_FROM) / (WEIGHT_TAPER_TO - WEIGHT_TAPER_FROM)
-    return np.maximum(np.cos(0.5 * np.pi * np.clip(progress, 0.0, 1.0)) ** 4, MIN_WEIGHT)
+    return np.maximum(np.cos(0.5 * np.pi * np.minimum(np.maximum(progress, 0.0), 1.0)) ** 4, MIN_WEIGHT)
 
 
-def _viewing_angles(visible: list[Marker], T_cam_body: np.ndarray) -> np.ndarray:
+def viewing_angles(visible: Sequence[Marker], T_cam_body: np.ndarray) -> np.ndarray:
     """``viewing_angle`` of each of ``visible`` with the body at ``T_cam_body`` (vectorised)."""
-    T_body_markers = np.array([marker.T_body_marker for marker in visible])
-    normals = T_body_markers[:, :3, 2] @ T_cam_body[:3, :3].T
-    centres = T_body_markers[:, :3, 3] @ T_cam_body[:3, :3].T + T_cam_body[:3, 3]
-    cosines = -np.sum(normals * centres, axis=1) / np.linalg.norm(centres, axis=1)
-    return np.arccos(np.clip(cosines, -1.0, 1.0))
+    rotated = np.array([marker.normal_and_centre for marker in visible]) @ T_cam_body[:3, :3].T  # (M, 2, 3)
+    normals, centres = rotated[:, 0], rotated[:, 1] + T_cam_body[:3, 3]
+    cosines = -(normals * centres).sum(axis=1) / np.sqrt((centres * centres).sum(axis=1))
+    return np.arccos(np.minimum(np.maximum(cosines, -1.0), 1.0))
 
 
-def _weighted_refine(
+def _gauss_newton(
     object_points: np.ndarray,
     image_points: np.ndarray,
     camera: CameraModel,
-    weights: np.ndarray,
+    weights: np.ndarray | None,
     rvec: np.ndarray,
     tvec: np.ndarray,
     iterations: int = 6,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Newton on the weighted squared reprojection error (``weights``: one per point) from a pose near
-    the optimum (the unweighted fit); a step that does not lower the cost ends it."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Gauss–Newton on the (``weights``: one per point, or none) squared reprojection error from a pose near
+    the optimum; a step that does not lower the cost ends it, a step below 1e-6 (rad and m: what is left
+    after it is ~1e-12, and the noise ~1e-4) is the last.
+
+    Returns the pose (rvec, tvec), its residual (2N,) px (projected (x, y) minus ``image_points``) and
+    whether it converged (a step below 1e-6 within ``iterations``)."""
     points = object_points.reshape(-1, 1, 3)
     target = image_points.reshape(-1)
-    w = np.repeat(weights, 2)
+    w = None if weights is None else np.repeat(weights, 2)
     params = np.concatenate([np.ravel(rvec), np.ravel(tvec)]).astype(float)
-    best_params, best_cost = params, np.inf
+    best_params, best_cost, best_residual = params, np.inf, None
     for _ in range(iterations):
         projected, jacobian = cv2.projectPoints(points, params[:3], params[3:], camera.K, camera.D)
         residual = projected.reshape(-1) - target
-        cost = float(w @ residual**2)
+        weighted = residual if w is None else w * residual
+        cost = float(residual @ weighted)
         if cost >= best_cost:
             break
-        best_params, best_cost = params, cost
+        best_params, best_cost, best_residual = params, cost, residual
         J = jacobian[:, :6]
-        normal = J.T @ (w[:, None] * J)
-        try:
-            step = np.linalg.solve(normal, -(J.T @ (w * residual)))
-        except np.linalg.LinAlgError:
+        # the normal equations by Cholesky (cv2.solve: a third of np.linalg.solve's call overhead)
+        solved, step = cv2.solve(
+            (J if w is None else J * w[:, None]).T @ J, -(J.T @ weighted)[:, None], flags=cv2.DECOMP_CHOLESKY
+        )
+        if not solved:
             break
+        step = step[:, 0]
         params = params + step
-        if float(np.linalg.norm(step)) < 1e-8:  # rad and m: far below the noise
-            return params[:3].reshape(3, 1), params[3:].reshape(3, 1)
-    return best_params[:3].reshape(3, 1), best_params[3:].reshape(3, 1)
+        if float(step @ step) < 1e-12:
+            # the residual there to first order (its error is of the order of the step squared)
+            return params[:3].reshape(3, 1), params[3:].reshape(3, 1), residual + J @ step, True
+    return best_params[:3].reshape(3, 1), best_params[3:].reshape(3, 1), best_residual, False
 
 
 def refine_body(
-    visible: list[Marker], corners: dict[int, np.ndarray], camera: CameraModel, T_initial: np.ndarray
+    visible: list[Marker],
+    corners: dict[int, np.ndarray],
+    camera: CameraModel,
+    T_initial: np.ndarray,
+    near: bool = False,
+    initial_angles: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Levenberg–Marquardt PnP over the visible markers' corners from ``T_initial``, then, when the markers'
     viewing angles from that fit give them unequal ``corner_weight``s, Gauss–Newton on the weighted error.
 
+    ``near``: ``T_initial`` is already close to the fit (a prediction from the frames before, ~1e-4 rad
+    off): the weights are taken from the viewing angles there and one Gauss–Newton solve from it replaces
+    both (twice as fast; the weights differ by ~1e-3 of themselves from the unweighted fit's, which moves the
+    pose by ~1e-7 rad). If it does not converge, the above runs. ``initial_angles``: the visible markers'
+    viewing angles at ``T_initial`` if they are known already.
+
     Returns (T_cam_body, per-marker RMS reprojection errors px, in the order of ``visible``).
     """
-    object_points = np.concatenate([marker.corners_in_body for marker in visible])
-    image_points = np.concatenate([corners[marker.id] for marker in visible])
+    object_points = np.concatenate([marker.corners_in_body for marker in visible]).reshape(-1, 1, 3)
+    image_points = np.concatenate([corners[marker.id] for marker in visible]).reshape(-1, 1, 2)
     rvec = cv2.Rodrigues(T_initial[:3, :3])[0]
     tvec = T_initial[:3, 3].reshape(3, 1).copy()
-    rvec, tvec = cv2.solvePnPRefineLM(
-        object_points.reshape(-1, 1, 3), image_points.reshape(-1, 1, 2), camera.K, camera.D, rvec, tvec
-    )
+    if near:
+        if initial_angles is None:
+            initial_angles = viewing_angles(visible, T_initial)
+        weights = corner_weights(initial_angles) if len(visible) > 1 else np.ones(1)
+        rvec_near, tvec_near, residual, converged = _gauss_newton(
+            object_points,
+            image_points,
+            camera,
+            np.repeat(weights, 4) if weights.min() < weights.max() else None,
+            rvec,
+            tvec,
+            iterations=4,
+        )
+        if converged:
+            return _to_transform(rvec_near, tvec_near), _marker_rms(residual)
+    rvec, tvec = cv2.solvePnPRefineLM(object_points, image_points, camera.K, camera.D, rvec, tvec)
     T_cam_body = _to_transform(rvec, tvec)
+    residual = None
     if len(visible) > 1:
-        weights = corner_weights(_viewing_angles(visible, T_cam_body))
+        weights = corner_weights(viewing_angles(visible, T_cam_body))
         if weights.min() < weights.max():
-            rvec, tvec = _weighted_refine(
+            rvec, tvec, residual, _ = _gauss_newton(
                 object_points, image_points, camera, np.repeat(weights, 4), rvec, tvec
             )
             T_cam_body = _to_transform(rvec, tvec)
-    residual = _project(object_points, T_cam_body, camera) - image_points.reshape(-1, 2)
-    return T_cam_body, np.sqrt(np.mean(np.sum(residual**2, axis=1).reshape(-1, 4), axis=1))
+    if residual is None:
+        projected = cv2.projectPoints(object_points, rvec, tvec, camera.K, camera.D)[0]
+        residual = projected.reshape(-1) - image_points.reshape(-1)
+    return T_cam_body, _marker_rms(residual)
+
+
+def _marker_rms(residual: np.ndarray) -> np.ndarray:
+    """Per marker, the RMS corner distance (px) of a residual (projected minus seen; 4 corners, x and y)."""
+    return np.sqrt((residual * residual).reshape(-1, 8).sum(axis=1) / 4.0)
 
 
 def _seeds(visible: list[Marker], markers: dict[int, MarkerPose], previous) -> list[np.ndarray]:
@@ -323,17 +387,29 @@ def _seeds(visible: list[Marker], markers: dict[int, MarkerPose], previous) -> l
 
 
 def _usable(
-    markers: list[Marker], angle_of, preferred_viewing_angle: float, max_viewing_angle: float
+    markers: list[Marker], angles: np.ndarray, preferred_viewing_angle: float, max_viewing_angle: float
 ) -> list[Marker]:
-    visible = [marker for marker in markers if angle_of(marker) <= preferred_viewing_angle]
-    return visible or [marker for marker in markers if angle_of(marker) <= max_viewing_angle]
+    """The markers within ``preferred_viewing_angle`` or, if none, within ``max_viewing_angle`` (``angles``:
+    each marker's viewing angle, rad)."""
+    visible = [
+        marker for marker, angle in zip(markers, angles, strict=True) if angle <= preferred_viewing_angle
+    ]
+    return visible or [
+        marker for marker, angle in zip(markers, angles, strict=True) if angle <= max_viewing_angle
+    ]
+
+
+def _median(values: np.ndarray) -> float:
+    """The median of a few values (np.median costs ten times a sort of them)."""
+    ordered = np.sort(values)
+    return 0.5 * float(ordered[(len(ordered) - 1) // 2] + ordered[len(ordered) // 2])
 
 
 def _fit_without_outliers(visible, corners, camera, T_initial, outlier_px):
     T_cam_body, errors = refine_body(visible, corners, camera, T_initial)
     while len(visible) > 1:
         worst = int(np.argmax(errors))
-        if errors[worst] <= max(outlier_px, 3.0 * float(np.median(errors))):
+        if errors[worst] <= max(outlier_px, 3.0 * _median(errors)):
             break
         visible = visible[:worst] + visible[worst + 1 :]
         T_cam_body, errors = refine_body(visible, corners, camera, T_cam_body)
@@ -348,8 +424,8 @@ def solve_body(
     solve_markers=None,
     track: bool = True,
     outlier_px: float = 0.2,
-    preferred_viewing_angle: float = np.radians(60.0),
-    max_viewing_angle: float = np.radians(75.0),
+    preferred_viewing_angle: float = PREFERRED_VIEWING_ANGLE,
+    max_viewing_angle: float = MAX_VIEWING_ANGLE,
 ) -> BodyPose | None:
     """One PnP over the usable corners of ``body`` (``corners``: id -> (4, 2) px); None if none is usable.
 
@@ -366,36 +442,33 @@ def solve_body(
     if not present:
         return None
     if track and previous is not None:
-        visible = _usable(
-            present,
-            lambda marker: viewing_angle(previous @ marker.T_body_marker),
-            preferred_viewing_angle,
-            max_viewing_angle,
-        )
+        angles = viewing_angles(present, previous)
+        visible = _usable(present, angles, preferred_viewing_angle, max_viewing_angle)
         if len(visible) >= 2:  # one marker alone is ambiguous: that goes through acquisition
-            T_cam_body, errors = refine_body(visible, corners, camera, previous)
-            rms = float(np.sqrt(np.mean(errors**2)))
-            refitted_view = _usable(
-                present,
-                lambda marker: viewing_angle(T_cam_body @ marker.T_body_marker),
-                preferred_viewing_angle,
-                max_viewing_angle,
+            used = {marker.id for marker in visible}
+            visible_index = [index for index, marker in enumerate(present) if marker.id in used]
+            visible_angles = angles[visible_index]
+            T_cam_body, errors = refine_body(
+                visible, corners, camera, previous, near=True, initial_angles=visible_angles
             )
+            rms = math.sqrt(float((errors * errors).mean()))
+            refitted_angles = viewing_angles(present, T_cam_body)
+            refitted_view = _usable(present, refitted_angles, preferred_viewing_angle, max_viewing_angle)
             # the fast path is taken only when nothing is unusual: small residual, no outlier, and the same
             # markers usable from the new pose; anything else (a jump, an occlusion) goes through acquisition
             if (
                 rms <= TRACKING_MAX_RMS
-                and errors.max() <= max(outlier_px, 3.0 * float(np.median(errors)))
+                and errors.max() <= max(outlier_px, 3.0 * _median(errors))
                 and [marker.id for marker in refitted_view] == [marker.id for marker in visible]
             ):
-                return _body_pose(body, T_cam_body, rms, visible, errors)
+                return _body_pose(body, T_cam_body, rms, visible, errors, refitted_angles[visible_index])
     if solve_markers is None:
         markers = {m.id: solve_marker(m.id, corners[m.id], m.size, camera) for m in present}
     else:
         markers = solve_markers([marker.id for marker in present])
     visible = _usable(
         present,
-        lambda marker: viewing_angle(markers[marker.id].T_cam_marker),
+        [viewing_angle(markers[marker.id].T_cam_marker) for marker in present],
         preferred_viewing_angle,
         max_viewing_angle,
     )
@@ -415,8 +488,19 @@ def solve_body(
     return _body_pose(body, T_cam_body, rms, used, errors)
 
 
-def _body_pose(body: Body, T_cam_body: np.ndarray, rms: float, used: list[Marker], errors) -> BodyPose:
-    weights = corner_weights(_viewing_angles(used, T_cam_body)) if len(used) > 1 else np.ones(1)
+def _body_pose(
+    body: Body,
+    T_cam_body: np.ndarray,
+    rms: float,
+    used: list[Marker],
+    errors,
+    angles: np.ndarray | None = None,
+) -> BodyPose:
+    """``angles``: the viewing angles of ``used`` at ``T_cam_body`` if they are known already."""
+    if len(used) > 1:
+        weights = corner_weights(viewing_angles(used, T_cam_body) if angles is None else angles)
+    else:
+        weights = np.ones(1)
     return BodyPose(
         body.name,
         T_cam_body,
