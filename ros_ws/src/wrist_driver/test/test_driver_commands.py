@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from wrist_driver.commands import decide
+from wrist_driver.commands import CommandEnvelope, decide
 from wrist_driver.mapping import MotorMapping
 
 MAPPING = MotorMapping()
@@ -114,3 +114,71 @@ def test_bad_rates_are_refused_in_their_category_naming_the_field(overrides, cat
 
 def test_a_nan_in_the_undriven_tendon_rate_does_not_matter():
     assert command(length_rates=[0.0, 0.0, math.nan, 0.0, 0.0]).accepted  # tendon_3 has no motor
+
+
+# -- the command envelope: what the wrist and its motors allow (issue 13, item 2) --------------------------
+
+# The rig's: 0.35 N m / 8 mm, the YAML's length limits.
+ENVELOPE = CommandEnvelope(
+    max_tension=0.35 / 0.008,
+    tendon_shortening=0.09,
+    tendon_lengthening=0.06,
+    backbone_shortening=0.056,
+    backbone_lengthening=0.03,
+)
+
+
+def enveloped(**overrides):
+    return command(envelope=ENVELOPE, **overrides)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "category", "fragment"),
+    [
+        ({"tensions": [2.0, 100.0, 2.0, 2.0, 2.0]}, "tension", "tendon_2 100.0 N"),
+        ({"tensions": [2.0, 43.76, 2.0, 2.0, 2.0]}, "tension", "max_tension 43.75 N"),
+        ({"tensions": [-0.1, 2.0, 2.0, 2.0, 2.0]}, "tension", "tendons only pull"),
+        # issue 13: all four reeled in 70 mm together (inside the travel): the axis cannot get that short
+        ({"lengths": [0.03] * 5}, "length", "mean tendon length 0.0300 m at the command"),
+        ({"lengths": [0.1, 0.1, 0.1, 0.1, 0.165]}, "length", "tendon_5 length 0.1650 m at the command"),
+        ({"lengths": [0.1, 0.1, 0.1, 0.1, 0.009]}, "length", "tendon_5 length 0.0090 m"),
+        # 2 mm inside the lengthening limit, paying out at 0.1 m/s: 3 mm beyond it 50 ms ahead
+        (
+            {"lengths": [0.158, 0.042, 0.1, 0.1, 0.1], "length_rates": [0.1] + [0.0] * 4},
+            "length",
+            "50 ms ahead",
+        ),
+    ],
+)
+def test_a_command_beyond_the_envelope_is_refused_naming_the_limit(overrides, category, fragment):
+    decision = enveloped(**overrides)
+    assert (decision.accepted, decision.category) == (False, category)
+    assert fragment in decision.reason, decision.reason
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"tensions": [43.75, 43.75, 0.0, 0.0, 43.75]},  # at the motors' limit, exactly
+        {"lengths": [0.06, 0.14, 0.1, 0.1, 0.1]},  # a bend: one tendon 40 mm in, the opposite 40 mm out
+        {"lengths": [0.055, 0.055, 0.1, 0.055, 0.055]},  # the axis compressed by 45 mm (all four at ~37 N)
+    ],
+)
+def test_commands_within_the_envelope_pass(overrides):
+    decision = enveloped(**overrides)
+    assert decision.accepted, decision.reason
+    assert len(decision.angles) == 4
+
+
+def test_the_undriven_tendon_is_outside_the_envelope_s_concern():
+    assert enveloped(tensions=[2.0, 2.0, 500.0, 2.0, 2.0], lengths=[0.1, 0.1, 0.5, 0.1, 0.1]).accepted
+
+
+def test_an_envelope_names_a_limit_that_is_not_positive():
+    with pytest.raises(ValueError, match=r"tendon_lengthening 0\.0 must be > 0"):
+        CommandEnvelope(tendon_lengthening=0.0)
+    assert "43.75 N" in ENVELOPE.describe() and "-90.0/+60.0 mm" in ENVELOPE.describe()
+
+
+def test_the_default_envelope_checks_nothing_but_the_sign_of_tensions():
+    assert command(tensions=[2.0, 1e4, 2.0, 2.0, 2.0]).accepted
