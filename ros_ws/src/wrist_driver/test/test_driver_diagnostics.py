@@ -1,7 +1,11 @@
 """What /diagnostics says in each situation (wrist_driver.diagnostics, no ROS)."""
 
+import dataclasses
+
+import pytest
+
 from wrist_driver.connection import ConnectionCounters, ConnectionState, Snapshot
-from wrist_driver.diagnostics import CommandCounters, Level, driver_report
+from wrist_driver.diagnostics import CommandCounters, Level, Supervision, driver_report
 from wrist_driver.messages import HelloReply, Status, StatusFlag
 
 HELLO = HelloReply(1, (1, 0, 0), 4, 1600, 200, 10000)
@@ -14,8 +18,8 @@ def snapshot(state=ConnectionState.CONNECTED, flags=StatusFlag.ENABLED, last_rep
     )
 
 
-def report(snap, configure_error=""):
-    return driver_report("active", snap, CommandCounters(), 10.0, 0.25, configure_error)
+def report(snap, configure_error="", supervision=None, state="active"):
+    return driver_report(state, snap, CommandCounters(), 10.0, 0.25, configure_error, 0, supervision)
 
 
 def test_a_healthy_link_is_ok_and_names_the_firmware():
@@ -47,5 +51,70 @@ def test_a_failed_configure_is_an_error_naming_why():
 
 def test_every_refusal_category_is_reported_even_at_zero():
     keys = dict(report(snapshot()).values)
-    for category in ("inactive", "disconnected", "stale", "size", "names", "not_finite", "tension", "travel"):
+    for category in (
+        "inactive",
+        "disconnected",
+        "positions_unknown",
+        "second_source",
+        "stale",
+        "size",
+        "names",
+        "not_finite",
+        "tension",
+        "length",
+        "travel",
+    ):
         assert keys[f"refused_{category}"] == "0"
+    for key in ("commands_rate_limited", "command_watchdog_holds", "command_publishers", "command_source"):
+        assert key in keys
+
+
+def test_unknown_positions_are_an_error_while_active_and_a_warning_while_inactive():
+    snap = dataclasses.replace(
+        snapshot(), positions_known=False, positions_problem="device rebooted or replaced: re-zero needed"
+    )
+    active, inactive = report(snap), report(snap, state="inactive")
+    assert (active.level, inactive.level) == (Level.ERROR, Level.WARN)
+    assert "re-zero needed" in active.message and "motors held disabled" in active.message
+    assert dict(active.values)["positions_known"] == "false"
+
+
+def test_device_values_are_marked_stale_while_disconnected():
+    connected, lost = (
+        dict(report(snapshot()).values),
+        dict(report(snapshot(ConnectionState.DISCONNECTED)).values),
+    )
+    assert (connected["device_status_stale"], lost["device_status_stale"]) == ("false", "true")
+    assert lost["motors_enabled"] == "false"  # the last status said enabled; nothing confirms it now
+    assert lost["device_status_age_s"] == "0.0100"
+
+
+@pytest.mark.parametrize(
+    ("supervision", "fragment"),
+    [
+        (Supervision(holding_for=0.25, holds=1), "no command for 0.250 s (holding)"),
+        (
+            Supervision(source="/wrist_controller", second_source="/intruder"),
+            "second publisher refused: /intruder",
+        ),
+        (Supervision(clock_stalled_for=3.0), "sim time has not advanced for 3.0 s"),
+        (Supervision(publishers=2, source="/wrist_controller"), "2 publishers on /wrist/tendon_command"),
+    ],
+)
+def test_what_the_command_supervision_sees_is_a_warning(supervision, fragment):
+    result = report(snapshot(), supervision=supervision)
+    assert result.level == Level.WARN
+    assert fragment in result.message
+
+
+def test_a_device_error_outranks_the_supervision():
+    result = report(snapshot(state=ConnectionState.DISCONNECTED), supervision=Supervision(holding_for=1.0))
+    assert result.level == Level.ERROR and "disconnected" in result.message
+    assert dict(result.values)["command_watchdog_holding"] == "true"
+
+
+def test_a_still_sim_clock_while_inactive_or_briefly_is_no_warning():
+    assert report(snapshot(), supervision=Supervision(clock_stalled_for=0.5)).level == Level.OK
+    assert (
+        report(snapshot(), supervision=Supervision(clock_stalled_for=9.0), state="inactive").level == Level.OK
+    )

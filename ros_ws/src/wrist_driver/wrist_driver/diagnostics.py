@@ -1,12 +1,21 @@
 """What the driver reports on /diagnostics, computed without ROS from the connection snapshot and counters.
 
-Levels: ERROR while the device is disconnected or configure failed, or while active with the device's step
-positions unknown (a reboot: the motors are held off until re-zeroed); WARN while unconfigured, while
-inactive with the positions unknown, when the firmware's watchdog has tripped and the motors are off, or
-when the last reply is older than ack_age_warn; OK otherwise. Every counter is reported, so nothing refused
-or failed goes unseen. ``motors_enabled`` is the last confirmed state of a connected device: false while
-disconnected (the firmware watchdog switches the motors off once the host goes quiet), whatever the last
-status said.
+Levels, the first that applies:
+
+- ERROR: configure failed; the device is disconnected; active with the device's step positions unknown (a
+  reboot: the motors are held off until re-zeroed).
+- WARN: unconfigured; inactive with the positions unknown; the firmware's watchdog tripped and the motors
+  are off; the last reply is older than ack_age_warn; the command watchdog holds the motors ("no command
+  for X s (holding)"); another publisher's commands were refused within the last SECOND_SOURCE_WINDOW s;
+  active on sim time that has not moved for CLOCK_STALL_WARN s of wall time (the sim paused or /clock
+  lost: nothing times out meanwhile); more than one publisher on /wrist/tendon_command.
+- OK otherwise.
+
+Every counter is reported, so nothing refused, limited or failed goes unseen, and values that can go stale
+say so: ``motors_enabled`` is the last confirmed state of a connected device (false while disconnected:
+the firmware watchdog switches the motors off once the host goes quiet), ``device_status_stale`` is true
+while the device values shown (its counters, positions) are from before the link was lost, and the ages of
+the last status and of the last command are given on the wall clock (and the command's also on the node's).
 
 :class:`RetryLog` decides which failures of a retried action (autostart's configure) are worth a log line.
 """
@@ -18,6 +27,9 @@ from dataclasses import dataclass, field
 
 from wrist_driver.commands import REFUSAL_CATEGORIES
 from wrist_driver.connection import ConnectionState, Snapshot
+
+SECOND_SOURCE_WINDOW = 2.0  # s (wall) a refused second publisher keeps /diagnostics at WARN
+CLOCK_STALL_WARN = 1.0  # s (wall) of a still sim clock, while active, before /diagnostics says so
 
 
 class Level(enum.IntEnum):
@@ -31,6 +43,8 @@ class CommandCounters:
     received: int = 0
     accepted: int = 0
     feedforward_limited: int = 0  # accepted, with a velocity above max_speed limited to it
+    rate_limited: int = 0  # accepted, with a target further than max_speed x the stamp interval limited
+    fastest: float = 0.0  # rad/s: the fastest spool speed a command implied against the one before
     refused: dict[str, int] = field(default_factory=lambda: dict.fromkeys(REFUSAL_CATEGORIES, 0))
     last_refusal: str = ""
 
@@ -40,10 +54,32 @@ class CommandCounters:
 
 
 @dataclass(frozen=True)
+class Supervision:
+    """Who commands and whether commands come, for /diagnostics. Times in s."""
+
+    envelope: str = ""  # the command envelope in force
+    source: str = ""  # the commanding publisher ('' none)
+    publishers: int = 0  # matched on /wrist/tendon_command
+    sources_seen: int = 0  # distinct publishers whose commands arrived
+    identity: str = ""  # how publishers are told apart, or why they cannot be
+    second_source: str = ""  # another publisher refused within SECOND_SOURCE_WINDOW ('' none)
+    watchdog_timeout: float = 0.0
+    holding_for: float | None = None  # without an accepted command, while the watchdog holds
+    holds: int = 0
+    last_command_age: float | None = None  # on the node clock (sim time under the simulated rig)
+    last_command_wall_age: float | None = None  # on the steady clock
+    clock_stalled_for: float | None = None  # wall time the node's sim clock stood still (None: not sim)
+
+
+@dataclass(frozen=True)
 class Report:
     level: Level
     message: str
     values: list[tuple[str, str]]
+
+
+def _age(value: float | None) -> str:
+    return "" if value is None else f"{value:.4f}"
 
 
 def driver_report(
@@ -54,21 +90,23 @@ def driver_report(
     ack_age_warn: float,
     configure_error: str = "",
     configure_failures: int = 0,
+    supervision: Supervision | None = None,
 ) -> Report:
     """Level, one-line message and key/values for the driver's DiagnosticStatus; ``now`` on the link clock."""
+    supervision = supervision or Supervision()
     values: list[tuple[str, str]] = [("lifecycle_state", lifecycle_state)]
+    level, message = Level.OK, f"{lifecycle_state}, connected"
     if snapshot is None:
         level, message = (
             (Level.ERROR, f"configure failed: {configure_error}")
             if configure_error
-            else (
-                Level.WARN,
-                f"{lifecycle_state}: serial port closed",
-            )
+            else (Level.WARN, f"{lifecycle_state}: serial port closed")
         )
     else:
         ack_age = None if snapshot.last_reply_time is None else now - snapshot.last_reply_time
+        status_age = None if snapshot.status_time is None else now - snapshot.status_time
         status = snapshot.status
+        connected = snapshot.state == ConnectionState.CONNECTED
         if snapshot.state == ConnectionState.DISCONNECTED:
             level, message = Level.ERROR, f"device disconnected, reconnecting: {snapshot.last_error}"
         elif not snapshot.positions_known:
@@ -78,10 +116,7 @@ def driver_report(
             level, message = Level.WARN, "firmware watchdog tripped: motors disabled"
         elif ack_age is not None and ack_age > ack_age_warn:
             level, message = Level.WARN, f"last reply {ack_age:.3f} s ago"
-        else:
-            level, message = Level.OK, f"{lifecycle_state}, connected"
         hello = snapshot.hello
-        connected = snapshot.state == ConnectionState.CONNECTED
         values += [
             ("connection", snapshot.state.value),
             ("firmware_version", hello.firmware_version_text if hello else ""),
@@ -91,7 +126,10 @@ def driver_report(
             ("boot_id", "" if snapshot.boot_id is None else f"{snapshot.boot_id:#010x}"),
             ("positions_known", str(snapshot.positions_known).lower()),
             ("motors_enabled", str(bool(connected and status and status.enabled)).lower()),
-            ("last_ack_age_s", "" if ack_age is None else f"{ack_age:.4f}"),
+            ("last_ack_age_s", _age(ack_age)),
+            ("device_status_age_s", _age(status_age)),
+            ("device_status_stale", str(not connected or status is None).lower()),
+            ("device_positions", "" if status is None else " ".join(str(p) for p in status.positions)),
             ("crc_errors_host", str(snapshot.host_crc_errors)),
             ("crc_errors_device", str(status.crc_errors) if status else ""),
             ("retries", str(snapshot.link_stats.get("retries", 0))),
@@ -114,16 +152,56 @@ def driver_report(
             (f"targets_failed_{key}", str(count))
             for key, count in sorted(snapshot.counters.failures_by_reason.items())
         ]
+    if level == Level.OK:
+        level, message = _supervision_level(lifecycle_state, supervision, message)
     values += [
         ("configure_failures", str(configure_failures)),
         ("commands_received", str(commands.received)),
         ("commands_accepted", str(commands.accepted)),
         ("commands_feedforward_limited", str(commands.feedforward_limited)),
+        ("commands_rate_limited", str(commands.rate_limited)),
+        ("fastest_command_rad_s", f"{commands.fastest:.3f}"),
         ("commands_refused", str(commands.refused_total)),
     ]
     values += [(f"refused_{category}", str(count)) for category, count in commands.refused.items()]
-    values.append(("last_refusal", commands.last_refusal))
+    values += [
+        ("last_refusal", commands.last_refusal),
+        ("command_envelope", supervision.envelope),
+        ("command_source", supervision.source),
+        ("command_publishers", str(supervision.publishers)),
+        ("command_sources_seen", str(supervision.sources_seen)),
+        ("command_source_identity", supervision.identity),
+        ("command_watchdog_s", f"{supervision.watchdog_timeout:g}"),
+        ("command_watchdog_holding", str(supervision.holding_for is not None).lower()),
+        ("command_watchdog_holds", str(supervision.holds)),
+        ("last_command_age_s", _age(supervision.last_command_age)),
+        ("last_command_wall_age_s", _age(supervision.last_command_wall_age)),
+        ("node_clock_stalled_s", _age(supervision.clock_stalled_for)),
+    ]
     return Report(level, message, values)
+
+
+def _supervision_level(lifecycle_state: str, supervision: Supervision, ok_message: str) -> tuple[Level, str]:
+    """WARN for what the command supervision sees (the device itself being fine), else OK."""
+    if supervision.holding_for is not None:
+        return Level.WARN, f"no command for {supervision.holding_for:.3f} s (holding)"
+    if supervision.second_source:
+        return Level.WARN, (
+            f"commands from a second publisher refused: {supervision.second_source} (only "
+            f"{supervision.source or 'the first'} commands)"
+        )
+    stalled = supervision.clock_stalled_for
+    if lifecycle_state == "active" and stalled is not None and stalled > CLOCK_STALL_WARN:
+        return Level.WARN, (
+            f"sim time has not advanced for {stalled:.1f} s (the sim paused, or /clock lost): the command "
+            "watchdog waits for it"
+        )
+    if supervision.publishers > 1:
+        return Level.WARN, (
+            f"{supervision.publishers} publishers on /wrist/tendon_command; only "
+            f"{supervision.source or 'the first to command'} commands"
+        )
+    return Level.OK, ok_message
 
 
 class RetryLog:
