@@ -252,9 +252,16 @@ def node_figures(commands: int, seconds: float) -> dict:
         transition(Transition.TRANSITION_CONFIGURE)
         transition(Transition.TRANSITION_ACTIVATE)
         spin_until(lambda: publisher.get_subscription_count() > 0, 30.0, "the driver's subscription")
+
+        def stroke(i: int) -> float:
+            """A new target every time: 0.1 mm steps of tendon, 5 mm in and back out, never a jump (a
+            sawtooth's 4.9 mm return within a few ms would be a command the rate limit holds back)."""
+            k = i % 100
+            return 0.1 - 0.0001 * (1 + (k if k < 50 else 99 - k))
+
         latencies = []
         for i in range(commands):
-            length = 0.1 - 0.0001 * (1 + i % 50)  # a new target every time (0.1 mm steps of tendon)
+            length = stroke(i)
             before = emulator.targets[0]
             started = time.perf_counter()
             publisher.publish(command(length))
@@ -264,22 +271,27 @@ def node_figures(commands: int, seconds: float) -> dict:
         diagnostics.clear()
         spin_until(lambda: targets_sent() is not None, 10.0, "diagnostics")
         first, first_received = targets_sent(), counter("commands_received")
+        first_holds = counter("command_watchdog_holds")
         published = 0
         started = time.perf_counter()
         while time.perf_counter() - started < seconds:
-            publisher.publish(command(0.1 - 0.0001 * (1 + published % 50)))
+            publisher.publish(command(stroke(published)))
             published += 1
             executor.spin_once(timeout_sec=0.0)
         elapsed = time.perf_counter() - started
         diagnostics.clear()
         spin_until(lambda: targets_sent() is not None, 10.0, "diagnostics")
-        delivered = targets_sent() - first
+        # The command watchdog holds the motors 0.1 s after the last command: its SET_MOTION is not one of ours.
+        holds = counter("command_watchdog_holds") - first_holds
+        delivered = targets_sent() - first - holds
         received = counter("commands_received") - first_received
         return {
             "command_to_device": percentiles(latencies),
             "published_per_s": published / elapsed,
             "received_commands_per_s": received / elapsed,
             "delivered_set_motion_per_s": delivered / elapsed,
+            "rate_limited": counter("commands_rate_limited"),
+            "refused": counter("commands_refused"),
         }
     finally:
         process.send_signal(2)
@@ -356,7 +368,8 @@ def main() -> None:
         print(
             f"{'driver_node (topic -> device)':34} {lat['median_ms']:10.3f} {lat['p95_ms']:8.3f} "
             f"{lat['p99_ms']:8.3f} {lat['max_ms']:8.2f} {node['delivered_set_motion_per_s']:9.0f}"
-            f"   (published {node['published_per_s']:.0f}/s, node received {node['received_commands_per_s']:.0f}/s)"
+            f"   (published {node['published_per_s']:.0f}/s, node received {node['received_commands_per_s']:.0f}/s; "
+            f"rate-limited {node['rate_limited']}, refused {node['refused']})"
         )
     out = ROOT / "results" / "bench" / "driver.json"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -23,6 +23,7 @@ from wrist_interfaces.msg import TendonCommand  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ros_ws" / "src" / "wrist_driver" / "test"))
 from firmware_host import HostFirmware, SimulatedMega  # noqa: E402
+from test_driver_node import REACHES, lifecycle_state  # noqa: E402
 
 STEPS_PER_METRE = 1600 / (2 * math.pi * 0.006)  # the package YAML's 6 mm spool, 1600 microsteps/rev
 
@@ -36,9 +37,19 @@ def firmware(request, tmp_path):
 
 
 def change_state(probe, transition_id):
+    """A lifecycle transition, asked again if the request or its answer was lost to discovery (see
+    test_driver_node.Driver.transition) and the state says it was not done."""
     request = ChangeState.Request()
     request.transition.id = transition_id
-    return probe.call(ChangeState, "/wrist_driver/change_state", request, timeout=20.0).success
+    for attempt in range(4):
+        try:
+            return probe.call(ChangeState, "/wrist_driver/change_state", request, timeout=10.0).success
+        except AssertionError:
+            if lifecycle_state(probe) == REACHES.get(transition_id):
+                return True
+            if attempt == 3:
+                raise
+    raise AssertionError("unreachable")
 
 
 def driver_status(diagnostics, key):
@@ -53,7 +64,10 @@ def test_driver_moves_the_firmware_steppers_to_the_commanded_steps(launch_node, 
     motor_state = ros_node.collect(JointState, "/wrist/motor_state")
     diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
     commands = ros_node.publisher(TendonCommand, "/wrist/tendon_command")
-    driver = launch_node("wrist_driver", "driver_node", parameters={"port": firmware.port})
+    # One command, then the motors watched until they get there: the command watchdog out of the way.
+    driver = launch_node(
+        "wrist_driver", "driver_node", parameters={"port": firmware.port, "command_watchdog": 30.0}
+    )
     ros_node.wait_for_node("wrist_driver", timeout=20.0, process=driver)
     assert change_state(ros_node, Transition.TRANSITION_CONFIGURE), driver.log()
     assert change_state(ros_node, Transition.TRANSITION_ACTIVATE), driver.log()
@@ -82,7 +96,8 @@ def test_command_rates_move_the_firmware_steppers_along_until_the_lead_ends(laun
     diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
     motor_state = ros_node.collect(JointState, "/wrist/motor_state")
     commands = ros_node.publisher(TendonCommand, "/wrist/tendon_command")
-    driver = launch_node("wrist_driver", "driver_node", parameters={"port": firmware.port, "autostart": True})
+    parameters = {"port": firmware.port, "autostart": True, "command_watchdog": 30.0}  # one command, watched
+    driver = launch_node("wrist_driver", "driver_node", parameters=parameters)
     ros_node.wait_for_node("wrist_driver", timeout=20.0, process=driver)
     wait_until(lambda: driver_status(diagnostics, "motors_enabled") == "true", 20.0, "motors enabled")
     lead_ms = int(driver_status(diagnostics, "motion_lead_ms"))

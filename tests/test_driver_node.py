@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -21,6 +22,16 @@ from wrist_driver.emulator import DeviceEmulator, Faults  # noqa: E402
 from wrist_interfaces.msg import TendonCommand  # noqa: E402
 
 NODE = "wrist_driver"
+# The state each lifecycle transition reaches when it succeeds.
+REACHES = {
+    Transition.TRANSITION_CONFIGURE: "inactive",
+    Transition.TRANSITION_ACTIVATE: "active",
+    Transition.TRANSITION_DEACTIVATE: "inactive",
+    Transition.TRANSITION_CLEANUP: "unconfigured",
+    Transition.TRANSITION_UNCONFIGURED_SHUTDOWN: "finalized",
+    Transition.TRANSITION_INACTIVE_SHUTDOWN: "finalized",
+    Transition.TRANSITION_ACTIVE_SHUTDOWN: "finalized",
+}
 TENDONS = ["tendon_1", "tendon_2", "tendon_3", "tendon_4", "tendon_5"]
 # The package YAML's mapping: 6 mm spool, 1600 microsteps/rev, zero lengths 0.1 m at 2 N, inextensible.
 STEPS_PER_METRE = 1600 / (2 * math.pi * 0.006)
@@ -40,15 +51,28 @@ class Driver:
         self.diagnostics = probe.collect(DiagnosticArray, "/diagnostics")
         self.motor_state = probe.collect(JointState, "/wrist/motor_state")
         self.commands = probe.publisher(TendonCommand, "/wrist/tendon_command")
-        self.process = launch_node(
-            "wrist_driver", "driver_node", parameters={"port": port, "reconnect_period": 0.1, **parameters}
-        )
+        # These tests send one-off commands and watch the motors get there: a command watchdog of 30 s (the
+        # YAML's 0.1 s would hold them after 0.1 s); its own tests (test_driver_watchdog.py) use the YAML's.
+        defaults = {"port": port, "reconnect_period": 0.1, "command_watchdog": 30.0}
+        self.process = launch_node("wrist_driver", "driver_node", parameters={**defaults, **parameters})
         probe.wait_for_node(NODE, timeout=20.0, process=self.process)
 
     def transition(self, transition_id: int) -> bool:
+        """Ask for a lifecycle transition; True if done. DDS loses a service request or its answer when it
+        goes out while the two ends are still discovering each other (the client already sees the service,
+        the service not yet the client: seen here on a loaded machine); then the state says whether it was
+        done, and if not it is asked again."""
         request = ChangeState.Request()
         request.transition.id = transition_id
-        return self.probe.call(ChangeState, f"/{NODE}/change_state", request, timeout=20.0).success
+        deadline = time.monotonic() + 60.0
+        while True:
+            try:
+                return self.probe.call(ChangeState, f"/{NODE}/change_state", request, timeout=5.0).success
+            except AssertionError:
+                if not self.process.alive or time.monotonic() > deadline:
+                    raise
+                if lifecycle_state(self.probe) == REACHES.get(transition_id):
+                    return True
 
     def activate(self) -> None:
         assert self.transition(Transition.TRANSITION_CONFIGURE), self.process.log()
@@ -121,7 +145,9 @@ def test_command_rates_move_the_targets_and_the_motors_hold_after_the_lead(drive
         f"the motors holding at {held}",
     )
     assert held != steps  # the velocity did move them
-    assert (driver.value("targets_sent"), driver.value("commands_feedforward_limited")) == ("1", "0")
+    # /diagnostics come every 0.5 s: the motors may be at rest before one reports the command
+    wait_until(lambda: driver.value("targets_sent") == "1", 10.0, "the command counted on /diagnostics")
+    assert driver.value("commands_feedforward_limited") == "0"
 
 
 def test_motor_state_reports_shaft_angles_of_the_device(driver, emulator):
@@ -283,9 +309,19 @@ def test_zero_is_refused_with_the_reason_while_unconfigured(driver):
 
 
 def lifecycle_state(probe) -> str:
+    """The driver's lifecycle state, asked again should the question or the answer be lost (see
+    Driver.transition; asking is harmless)."""
     from lifecycle_msgs.srv import GetState
 
-    return probe.call(GetState, f"/{NODE}/get_state", GetState.Request(), timeout=20.0).current_state.label
+    for attempt in range(4):
+        try:
+            return probe.call(
+                GetState, f"/{NODE}/get_state", GetState.Request(), timeout=5.0
+            ).current_state.label
+        except AssertionError:
+            if attempt == 3:
+                raise
+    raise AssertionError("unreachable")
 
 
 @pytest.mark.parametrize(

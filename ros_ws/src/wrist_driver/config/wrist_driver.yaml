@@ -76,3 +76,52 @@ wrist_driver:
     max_speed: 12.5663706
     # [configure] Shaft acceleration limit (rad/s^2).
     max_acceleration: 125.663706
+
+    # --- command envelope (wrist_driver/commands.py, supervision.py) ---------------------------------
+    # What a TendonCommand may ask, from the wrist description (wrist_model config/wrist.yaml) and the motors
+    # (Table I); a command outside is refused, counted by reason (refused_tension, refused_length,
+    # refused_travel), never clipped. Lengths are checked at the command and 50 ms ahead along its rates.
+    # [configure] Torque a motor holds (N m, Table I: 0.35). The largest tension a command may ask is
+    # motor_torque / spool_radius: 43.75 N on the rig's 8 mm spools (58.3 N at this file's 6 mm); beyond it
+    # the motor stalls. Negative tensions are refused too (tendons only pull).
+    motor_torque: 0.35
+    # [configure] How far a driven tendon may be commanded below (shortening) or above (lengthening) its
+    # zero length (m). The statics of the wrist description over every combination of 0..43.75 N on the
+    # four motors (within the +-50 deg range or not) make a tendon at most 80.5 mm shorter than at the 2 N
+    # zero (86.8 mm with the 0.5 kg payload: three tendons at the motors' limit pull the fourth in): shorter
+    # is a length no tension the motors hold reaches, and the motor stalls trying (the spool travel, +-57 mm
+    # at 6 mm / +-75 mm at 8 mm, is the tighter bound here). They make it at most 30.8 mm longer (39.7 mm
+    # with the payload: the outside of a bend); a tendon paid out further only goes slack, which stalls
+    # nothing, and the kinematic PID baseline (wrist_control) holds its 50 deg poses by overshooting its
+    # kinematic angle, paying the outside tendons out by up to 45 mm (measured over make demo's study): 60 mm
+    # leaves it 15 mm.
+    tendon_shortening_limit: 0.09
+    tendon_lengthening_limit: 0.06
+    # [configure] The same for the mean of the four driven tendons' lengths (m): the four sit at the corners
+    # of a square around the axis, so a bend shortens some and lengthens the opposite ones by as much and the
+    # mean is the length of the axis, which only compression changes. All four at 43.75 N compress it by
+    # 53.4 mm (with or without payload): a shorter mean is a stall, and four tendons reeled in 70 mm
+    # together (issue 13: every motor stalled at 43.75 N) are refused here. All four slack (0 N) let it
+    # extend 2.6 mm; a longer mean is slack paid out, which stalls nothing: 30 mm of it allowed (the
+    # controllers' commands stay within 0.5 mm over make demo's study).
+    backbone_shortening_limit: 0.056
+    backbone_lengthening_limit: 0.03
+    # [configure] No accepted command for this long (s) while active: the driver holds the motors where
+    # they are (SET_MOTION to the last positions read, zero velocity), counts it (command_watchdog_holds),
+    # /diagnostics goes WARN "no command for X s (holding)", and the commanding publisher is released (a
+    # command from another publisher is refused while one commands: refused_second_source). 0.1 s = 10 of
+    # the controller's 10 ms periods. On the node's clock, the one the commands are stamped on: sim time
+    # under the simulated rig, where the lockstep may hold /clock still (paused: nothing is due, nothing
+    # trips).
+    command_watchdog: 0.1
+    # [configure] Rate limit: between two consecutive commands (by their stamps) a spool may move at most
+    # command_speed_factor x max_speed; a target further away is moved only that far toward it and counted
+    # (commands_rate_limited; the first command after activation, a hold or a re-zero is not limited: the
+    # firmware ramps to it). Not 1: the motors cannot follow faster than max_speed anyway, and the
+    # controller's governed steps ask more of the rig's 6 rad/s spools (9.0 rad/s over make demo's study in
+    # process, 12.0 rad/s through the sim graph with the tracker's noise; their velocities are limited to
+    # max_speed and counted as commands_feedforward_limited): limiting those would change nothing the motors
+    # do. 3: what it stops is a jump, a target no motor reaches in the time the stamps allow (0 -> 50 deg in
+    # 10 ms asks some 300 rad/s; the controller's adaptation, updating its model, moves every length by
+    # 4.6 mm in one 10 ms tick on the mismatched rig: 57 rad/s, limited and counted).
+    command_speed_factor: 3.0

@@ -1,7 +1,10 @@
 """ROS 2 lifecycle shell of the stepper driver: tendon commands in, step targets out over the serial link.
 
 Subscribes  /wrist/tendon_command (wrist_interfaces/TendonCommand): lengths and tensions become step targets,
-            their rates (length_rates, tension_rates; empty = zero) the targets' velocities (SET_MOTION).
+            their rates (length_rates, tension_rates; empty = zero) the targets' velocities (SET_MOTION),
+            within the command envelope (tension, length, travel: wrist_driver.commands; rate:
+            wrist_driver.supervision), from one publisher at a time (told apart by their gids:
+            wrist_driver.publisher_gid), and held where they are when they stop (the command watchdog).
 Publishes   /wrist/motor_state (sensor_msgs/JointState of motor_1..4: shaft angle rad, rad/s; while active),
             /diagnostics (diagnostic_msgs/DiagnosticArray, in every lifecycle state).
 Lifecycle   configure: open the port and handshake (coping with the Mega's reset on open), send the limits;
@@ -16,14 +19,18 @@ Services    /wrist_driver/zero (std_srvs/Trigger): the motors' current positions
             motors move or the driver is unconfigured.
 The serial I/O runs in its own thread (wrist_driver.connection), which also reconnects after the device
 vanishes; the executor only reads its state, so /diagnostics keeps its rate while the device is gone. The
-/diagnostics timer runs on the steady clock: it goes on under use_sim_time when /clock stops. Commands are
-validated by wrist_driver.commands; refusals are counted by category in /diagnostics.
+/diagnostics timer runs on the steady clock: it goes on under use_sim_time when /clock stops. The command
+watchdog, the rate limit and the release of the commanding source run on the node's clock, the one the
+commands are stamped on: sim time under the simulated rig, whose lockstep may hold /clock still (then no
+command is due and nothing trips; a wall-clock watchdog would trip whenever the sim pauses). Refusals are
+counted by category in /diagnostics.
 On SIGINT or SIGTERM (the context shut down, maybe under a callback) the node disables the motors, closes the
 port and exits 0.
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 
@@ -40,7 +47,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from wrist_driver.commands import decide
+from wrist_driver.commands import CommandEnvelope, decide
 from wrist_driver.connection import (
     BootRecord,
     ConnectionSettings,
@@ -48,12 +55,21 @@ from wrist_driver.connection import (
     DeviceConnection,
     DeviceConnectionError,
 )
-from wrist_driver.diagnostics import CommandCounters, RetryLog, driver_report
+from wrist_driver.diagnostics import (
+    SECOND_SOURCE_WINDOW,
+    CommandCounters,
+    RetryLog,
+    Supervision,
+    driver_report,
+)
 from wrist_driver.mapping import MOTOR_NAMES, MotorMapping
+from wrist_driver.publisher_gid import PublisherAwareExecutor, gid_text, mark, taker
 from wrist_driver.stepper import MOTION_LEAD_MS
+from wrist_driver.supervision import CommandWatchdog, RateLimiter, SourceArbiter
 from wrist_interfaces.msg import TendonCommand
 
 NODE_NAME = "wrist_driver"
+COMMAND_TOPIC = "/wrist/tendon_command"
 AUTOSTART_LOG_INTERVAL = 10.0  # s between two log lines about autostart's failing configure attempts
 # What publishing or answering raises once the context has been shut down under a callback (SIGINT, SIGTERM).
 SHUTDOWN_ERRORS = (_rclpy.RCLError, InvalidHandle)
@@ -107,6 +123,29 @@ CONFIGURE = {
     "travel_max": _descriptor("highest spool angle (rad)", floating=(-1000.0, 1000.0)),
     "max_speed": _descriptor("shaft speed limit (rad/s)", floating=(0.01, 500.0)),
     "max_acceleration": _descriptor("shaft acceleration limit (rad/s^2)", floating=(0.01, 100_000.0)),
+    "motor_torque": _descriptor(
+        "torque a motor holds (N m); max tension = motor_torque / spool_radius", floating=(0.001, 100.0)
+    ),
+    "tendon_shortening_limit": _descriptor(
+        "how far a tendon may be commanded below its zero length (m)", floating=(1e-4, 1.0)
+    ),
+    "tendon_lengthening_limit": _descriptor(
+        "how far a tendon may be commanded above its zero length (m)", floating=(1e-4, 1.0)
+    ),
+    "backbone_shortening_limit": _descriptor(
+        "how far the mean of the driven tendons' lengths may be below its zero (m)", floating=(1e-4, 1.0)
+    ),
+    "backbone_lengthening_limit": _descriptor(
+        "how far the mean of the driven tendons' lengths may be above its zero (m)", floating=(1e-4, 1.0)
+    ),
+    "command_speed_factor": _descriptor(
+        "rate limit: a spool moves at most this x max_speed x the stamp interval between two commands",
+        floating=(1.0, 100.0),
+    ),
+    "command_watchdog": _descriptor(
+        "no accepted command for this long (s, node clock) while active: hold the motors, release the source",
+        floating=(0.01, 60.0),
+    ),
 }
 RUNTIME = {
     "command_timeout": _descriptor(
@@ -135,6 +174,16 @@ def build_mapping(values: dict) -> MotorMapping:
     )
 
 
+def build_envelope(values: dict) -> CommandEnvelope:
+    return CommandEnvelope(
+        max_tension=values["motor_torque"] / values["spool_radius"],
+        tendon_shortening=values["tendon_shortening_limit"],
+        tendon_lengthening=values["tendon_lengthening_limit"],
+        backbone_shortening=values["backbone_shortening_limit"],
+        backbone_lengthening=values["backbone_lengthening_limit"],
+    )
+
+
 def build_settings(values: dict) -> ConnectionSettings:
     if not values["port"]:
         raise ValueError("port is empty; expected a serial device path such as /dev/serial/by-id/...")
@@ -160,6 +209,7 @@ class DriverNode(LifecycleNode):
         self._values = {name: self.get_parameter(name).value for name in PARAMETERS}
         build_mapping(self._values)  # a bad YAML or override fails here, naming the field
         build_settings(self._values)
+        build_envelope(self._values)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.lifecycle_state = "unconfigured"
@@ -168,6 +218,16 @@ class DriverNode(LifecycleNode):
         self.configure_error = ""
         self._boot_record: BootRecord | None = None  # the device boot a previous configure knew
         self.commands = CommandCounters()
+        # Command supervision (wrist_driver.supervision), set up at configure; times on the node clock.
+        self.envelope = build_envelope(self._values)
+        self.rate_limiter = RateLimiter(self._values["max_speed"] * self._values["command_speed_factor"])
+        self.arbiter = SourceArbiter(self._values["command_watchdog"])
+        self.watchdog = CommandWatchdog(self._values["command_watchdog"])
+        self._watchdog_timer = None
+        self._last_command_wall: float | None = None  # steady time of the last accepted command
+        self._second_source: tuple[str, float] | None = None  # (name, steady time) of the last refused
+        self._publisher_names: dict[str, str] = {}  # gid text -> "/namespace/node"
+        self._clock_seen: tuple[int, float] | None = None  # (node clock ns, steady time it was first seen)
         self._io_thread: threading.Thread | None = None
         self._io_stop = threading.Event()
         self._published_status_time: float | None = None
@@ -184,8 +244,9 @@ class DriverNode(LifecycleNode):
         self.motor_state_pub = self.create_lifecycle_publisher(JointState, "/wrist/motor_state", 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.command_subscription = self.create_subscription(
-            TendonCommand, "/wrist/tendon_command", self._on_command, 10
+            TendonCommand, COMMAND_TOPIC, self._on_command, 10
         )
+        mark(self.command_subscription)  # PublisherAwareExecutor hands the callback each publisher's gid
         self.create_service(Trigger, "~/zero", self._on_zero)
         # /diagnostics on the steady clock: it must go on when a simulated /clock stops (or never starts).
         self.create_timer(self._values["diagnostics_period"], self._publish_diagnostics, clock=steady)
@@ -213,6 +274,7 @@ class DriverNode(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
             mapping, settings = build_mapping(self._values), build_settings(self._values)
+            envelope = build_envelope(self._values)
             connection = DeviceConnection(
                 settings,
                 mapping,
@@ -228,12 +290,19 @@ class DriverNode(LifecycleNode):
                 self.get_logger().error(f"configure failed: {error}")
             return TransitionCallbackReturn.FAILURE
         self.get_logger().info(
-            f"firmware {hello.firmware_version_text} (protocol {hello.protocol_version}), "
-            f"{hello.motor_count} motors, {hello.microsteps_per_rev} microsteps/rev, "
-            f"watchdog {hello.watchdog_ms} ms, motion lead {hello.motion_lead_ms} ms"
+            f"firmware {hello.firmware_version_text} (protocol {hello.protocol_version}, boot "
+            f"{hello.boot_id_text}), {hello.motor_count} motors, {hello.microsteps_per_rev} microsteps/rev, "
+            f"watchdog {hello.watchdog_ms} ms, motion lead {hello.motion_lead_ms} ms; commands within "
+            f"{envelope.describe()}, {mapping.max_speed} rad/s, command watchdog {self._values['command_watchdog']} s"
         )
         self.mapping, self.connection, self.configure_error = mapping, connection, ""
         self._motion_lead = hello.motion_lead_ms / 1000
+        timeout = self._values["command_watchdog"]
+        self.envelope = envelope
+        self.rate_limiter = RateLimiter(mapping.max_speed * self._values["command_speed_factor"])
+        self.arbiter, self.watchdog = SourceArbiter(timeout), CommandWatchdog(timeout)
+        # On the node clock, as the commands' stamps: a sim paused in lockstep trips nothing.
+        self._watchdog_timer = self.create_timer(timeout / 4, self._check_command_watchdog)
         self._io_stop.clear()
         self._io_thread = threading.Thread(target=self._io_loop, name="wrist-driver-io", daemon=True)
         self._io_thread.start()
@@ -246,11 +315,13 @@ class DriverNode(LifecycleNode):
         except DeviceConnectionError as error:
             self.get_logger().error(f"activate failed: {error}")
             return TransitionCallbackReturn.FAILURE
+        self._restart_supervision()
         self.lifecycle_state = "active"
         return super().on_activate(state)
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.lifecycle_state = "inactive"
+        self._restart_supervision()
         try:
             self.connection.set_enabled(False)
         except DeviceConnectionError as error:
@@ -332,7 +403,18 @@ class DriverNode(LifecycleNode):
                 f"(logged at most every {AUTOSTART_LOG_INTERVAL:.0f} s; /diagnostics has the latest reason)"
             )
 
+    def _restart_supervision(self) -> None:
+        """A new stream of commands: no source, no watchdog armed, no rate reference."""
+        self.arbiter.release()
+        self.watchdog.disarm()
+        self.rate_limiter.reset()
+
     def _close(self) -> None:
+        if self._watchdog_timer is not None:
+            with contextlib.suppress(*SHUTDOWN_ERRORS):  # closing after SIGINT shut the context down
+                self.destroy_timer(self._watchdog_timer)
+            self._watchdog_timer = None
+        self._restart_supervision()
         self._io_stop.set()
         if self.connection is not None:
             self._boot_record = self.connection.boot_record() or self._boot_record
@@ -367,19 +449,38 @@ class DriverNode(LifecycleNode):
         try:
             build_mapping(values)
             build_settings(values)
+            build_envelope(values)
         except (ValueError, TypeError) as error:
             return SetParametersResult(successful=False, reason=str(error))
         self._values = values
         return SetParametersResult(successful=True)
 
     # -- callbacks ------------------------------------------------------------------------------
-    def _on_command(self, message: TendonCommand) -> None:
+    def _on_command(self, message: TendonCommand, info: dict | None = None) -> None:
+        """One TendonCommand, with its message info (``publisher_gid`` from PublisherAwareExecutor)."""
         self.commands.received += 1
         if self.lifecycle_state != "active" or self.connection is None:
-            self._refuse("inactive", f"/wrist/tendon_command refused: driver is {self.lifecycle_state}")
+            self._refuse("inactive", f"{COMMAND_TOPIC} refused: driver is {self.lifecycle_state}")
+            return
+        now_ns = self.get_clock().now().nanoseconds
+        source = self._source_of(info)
+        if source is None:
+            count = self.command_subscription.get_publisher_count()
+            self._refuse_second_source(
+                "an unidentified publisher",
+                f"{count} publishers are matched and {taker().problem or 'this rclpy passes no publisher gid'}: "
+                "which one sent it is unknown, so none commands",
+            )
+            return
+        if not self.arbiter.admit(source, now_ns * 1e-9):
+            self._refuse_second_source(
+                self._publisher_name(source),
+                f"{self._publisher_name(self.arbiter.active)} commands (one source at a time; released after "
+                f"{self.watchdog.timeout:g} s without its commands)",
+            )
             return
         stamp_ns = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
-        age = None if stamp_ns == 0 else (self.get_clock().now().nanoseconds - stamp_ns) * 1e-9
+        age = None if stamp_ns == 0 else (now_ns - stamp_ns) * 1e-9
         decision = decide(
             list(message.names),
             list(message.tensions),
@@ -390,28 +491,98 @@ class DriverNode(LifecycleNode):
             length_rates=list(message.length_rates),
             tension_rates=list(message.tension_rates),
             lead=self._motion_lead,
+            envelope=self.envelope,
         )
         if not decision.accepted:
             self._refuse(
-                decision.category, f"/wrist/tendon_command refused ({decision.category}): {decision.reason}"
+                decision.category, f"{COMMAND_TOPIC} refused ({decision.category}): {decision.reason}"
             )
             return
         snapshot = self.connection.snapshot()
         if snapshot.state != ConnectionState.CONNECTED:
-            self._refuse("disconnected", "/wrist/tendon_command refused: device disconnected, reconnecting")
+            self._refuse("disconnected", f"{COMMAND_TOPIC} refused: device disconnected, reconnecting")
             return
         if not snapshot.positions_known:
-            self._refuse("positions_unknown", f"/wrist/tendon_command refused: {snapshot.positions_problem}")
+            self._refuse("positions_unknown", f"{COMMAND_TOPIC} refused: {snapshot.positions_problem}")
             return
-        self.connection.submit_motion(list(decision.targets), list(decision.velocities))
+        limit = self.rate_limiter.limit(decision.angles, stamp_ns * 1e-9)
+        targets = decision.targets
+        if limit.limited:
+            targets = tuple(int(t) for t in self.mapping.steps_for_angles(limit.angles))
+        self.connection.submit_motion(list(targets), list(decision.velocities))
         self.commands.accepted += 1
+        self.commands.fastest = max(self.commands.fastest, limit.speed)
+        resumed = self.watchdog.fed(now_ns * 1e-9)
+        self._last_command_wall = time.monotonic()
+        if resumed is not None:
+            self.get_logger().info(f"commands resumed after {resumed:.3f} s without one: the hold ends")
+        if limit.limited:
+            self.commands.rate_limited += 1
+            names = ", ".join(self.mapping.names[i] for i in limit.limited)
+            self.get_logger().warning(
+                f"{COMMAND_TOPIC}: {names} asked to move at {limit.speed:.2f} rad/s from the previous command, "
+                f"beyond {self.rate_limiter.max_speed:g} rad/s (command_speed_factor x max_speed): moved only "
+                "as far as that allows (counted as rate_limited)",
+                throttle_duration_sec=1.0,
+            )
         if decision.limited:
             self.commands.feedforward_limited += 1
             self.get_logger().warning(
-                f"/wrist/tendon_command: the velocity of {', '.join(decision.limited)} exceeds max_speed "
+                f"{COMMAND_TOPIC}: the velocity of {', '.join(decision.limited)} exceeds max_speed "
                 f"{self.mapping.max_speed} rad/s; limited to it (counted as feedforward_limited)",
                 throttle_duration_sec=1.0,
             )
+
+    def _source_of(self, info: dict | None) -> str | None:
+        """The publishing source of a command: its gid; with no gid, the only publisher, or None (unknown)."""
+        gid = (info or {}).get("publisher_gid")
+        if gid is not None:
+            return gid_text(gid)
+        return "the only publisher" if self.command_subscription.get_publisher_count() <= 1 else None
+
+    def _publisher_name(self, source: str | None) -> str:
+        """A source as people know it: the node that owns the publisher, and its gid."""
+        if source is None:
+            return "nobody"
+        if source not in self._publisher_names:
+            for endpoint in self.get_publishers_info_by_topic(COMMAND_TOPIC):
+                node = f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name}"
+                self._publisher_names[gid_text(endpoint.endpoint_gid)] = node
+        node = self._publisher_names.get(source)
+        return f"{node} (publisher gid {source})" if node else f"publisher gid {source}"
+
+    def _refuse_second_source(self, name: str, why: str) -> None:
+        reason = f"{COMMAND_TOPIC} from {name} refused: {why}"
+        self.commands.refused["second_source"] += 1
+        self.commands.last_refusal = reason
+        self._second_source = (name, time.monotonic())
+        self.get_logger().error(reason, throttle_duration_sec=1.0)
+
+    def _check_command_watchdog(self) -> None:
+        """On the node clock: no accepted command for command_watchdog while active → hold where they are."""
+        if self.lifecycle_state != "active" or self.connection is None:
+            return
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if not self.watchdog.check(now):
+            return
+        self.arbiter.release()
+        self.rate_limiter.reset()
+        snapshot = self.connection.snapshot()
+        if (
+            snapshot.state == ConnectionState.CONNECTED
+            and snapshot.status is not None
+            and snapshot.positions_known
+        ):
+            positions = list(snapshot.status.positions)
+            # The last positions read (at most a status period old): a motor still moving comes back to them.
+            self.connection.submit_motion(positions, [0] * len(positions))
+            held = f"at steps {positions}"
+        else:
+            held = "nothing sent: the motors are off (device disconnected or positions unknown)"
+        self.get_logger().warning(
+            f"no command for {self.watchdog.silence(now):.3f} s (command_watchdog {self.watchdog.timeout:g} s): "
+            f"holding the motors where they are ({held}); the commanding source is released"
+        )
 
     def _on_zero(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if self.connection is None:
@@ -422,6 +593,7 @@ class DriverNode(LifecycleNode):
         except DeviceConnectionError as error:
             response.success, response.message = False, str(error)
             return response
+        self.rate_limiter.reset()  # the counts changed under the last command's targets
         response.success, response.message = True, f"zeroed at steps {list(self.mapping.zero_offset_steps)}"
         self.get_logger().info(response.message)
         return response
@@ -447,14 +619,16 @@ class DriverNode(LifecycleNode):
 
     def _publish_diagnostics(self) -> None:
         snapshot = self.connection.snapshot() if self.connection is not None else None
+        wall = time.monotonic()
         report = driver_report(
             self.lifecycle_state,
             snapshot,
             self.commands,
-            time.monotonic(),
+            wall,
             self._values["ack_age_warn"],
             self.configure_error,
             self.configure_failures,
+            self._supervision(wall),
         )
         status = DiagnosticStatus(
             level=bytes([int(report.level)]),
@@ -463,13 +637,40 @@ class DriverNode(LifecycleNode):
             hardware_id=self._values["port"],
             values=[KeyValue(key=key, value=value) for key, value in report.values],
         )
-        # Who commands the driver: publishers matched to /wrist/tendon_command (more than one is a conflict).
-        status.values.append(
-            KeyValue(key="command_publishers", value=str(self.command_subscription.get_publisher_count()))
-        )
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._publish(self.diagnostics_pub, array)
+
+    def _supervision(self, wall: float) -> Supervision:
+        """The command supervision's state for /diagnostics; ``wall`` is the steady time now."""
+        now_ns = self.get_clock().now().nanoseconds
+        stalled = None
+        if self.get_clock().ros_time_is_active:  # on sim time: does it move?
+            if self._clock_seen is None or self._clock_seen[0] != now_ns:
+                self._clock_seen = (now_ns, wall)
+            stalled = wall - self._clock_seen[1]
+        second = self._second_source
+        if second is not None and wall - second[1] > SECOND_SOURCE_WINDOW:
+            second = self._second_source = None
+        taken = taker()
+        identity = (
+            "publisher gid" if taken.available else f"none ({taken.problem}): only a sole publisher commands"
+        )
+        return Supervision(
+            envelope=f"{self.envelope.describe()}; spool speed {self.rate_limiter.max_speed:g} rad/s between commands",
+            source=self._publisher_name(self.arbiter.active) if self.arbiter.active else "",
+            # Who commands the driver: publishers matched to /wrist/tendon_command (wrist_sim waits for one).
+            publishers=self.command_subscription.get_publisher_count(),
+            sources_seen=len(self.arbiter.seen),
+            identity=identity,
+            second_source=second[0] if second else "",
+            watchdog_timeout=self.watchdog.timeout,
+            holding_for=self.watchdog.silence(now_ns * 1e-9) if self.watchdog.holding else None,
+            holds=self.watchdog.holds,
+            last_command_age=self.watchdog.silence(now_ns * 1e-9),
+            last_command_wall_age=None if self._last_command_wall is None else wall - self._last_command_wall,
+            clock_stalled_for=stalled,
+        )
 
     def _publish(self, publisher, message) -> None:
         """Publish, unless the context was shut down under this callback (then there is nobody to tell)."""
@@ -485,7 +686,9 @@ def main(args=None) -> None:
     node = None
     try:
         node = DriverNode()
-        rclpy.spin(node)
+        executor = PublisherAwareExecutor()  # the commands' publisher gids (wrist_driver.publisher_gid)
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SHUTDOWN_ERRORS:
