@@ -143,7 +143,9 @@ def test_when_the_driver_comes_back_the_wrist_does_not_jump(launcher, ros_node, 
         return predicate()
 
     wait_until(lambda: alive_and(lambda: len(motors.snapshot()) >= 5), 180.0, "the driver's motor states")
-    wait_until(lambda: alive_and(lambda: len(truth.snapshot()) >= 5), 120.0, "the sim's ground truth (running)")
+    wait_until(
+        lambda: alive_and(lambda: len(truth.snapshot()) >= 5), 120.0, "the sim's ground truth (running)"
+    )
     reference = ros_node.publisher(JointTrajectory, "/wrist/reference")
     ros_node.wait_for_subscribers(reference, timeout=30.0)
 
