@@ -256,8 +256,10 @@ def node_figures(commands: int, seconds: float) -> dict:
         def stroke(i: int) -> float:
             """A new target every time: 0.1 mm steps of tendon, 5 mm in and back out, never a jump (a
             sawtooth's 4.9 mm return within a few ms would be a command the rate limit holds back)."""
-            k = i % 100
-            return 0.1 - 0.0001 * (1 + (k if k < 50 else 99 - k))
+            k = i % 98
+            return 0.1 - 0.0001 * (
+                1 + (k if k <= 49 else 98 - k)
+            )  # 0.1 .. 5.0 mm in, no value twice in a row
 
         latencies = []
         for i in range(commands):
