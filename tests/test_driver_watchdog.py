@@ -123,7 +123,7 @@ def test_a_paused_sim_clock_trips_nothing_and_sim_time_without_commands_does(lau
         "the still sim clock reported",
     )
     assert status.level == DiagnosticStatus.WARN
-    assert float(driver.value("node_clock_stalled_s")) > 1.0
+    assert float(driver.value("node_clock_stalled_s")) >= 1.0  # reported from 1 s on (4 decimals)
     assert driver.value("command_watchdog_holds") == "0"  # a paused sim is not a dead controller
     assert emulator.targets_received == received  # no hold was sent
 
