@@ -18,9 +18,8 @@ API (the simulated rig, wrist_sim, uses exactly this)::
     emulator.positions            # np.ndarray[int64] (motor_count,): firmware step counters (steps)
     emulator.velocities           # np.ndarray[int64]: step rates (steps/s)
     emulator.shaft_steps          # np.ndarray[int64]: physical shaft positions (steps); unlike `positions`
-                                  # they survive a firmware reset and a SET_POSITION (zeroing or a restore
-                                  # redefines the counters, it never turns a shaft), so a plant model reads
-                                  # these
+                                  # they survive a firmware reset and a SET_POSITION (a zeroing redefines
+                                  # the counters, it never turns a shaft), so a plant model reads these
     emulator.boot_id              # this boot's id (HELLO_REPLY), a new one after every reset()
     emulator.targets, emulator.moving, emulator.enabled, emulator.handshaken
     emulator.watchdog_tripped, emulator.watchdog_trips, emulator.crc_errors, emulator.frames_received

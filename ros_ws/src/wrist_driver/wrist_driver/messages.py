@@ -207,7 +207,7 @@ def decode_motion(body: bytes) -> tuple[list[int], list[int]]:
 
 
 def encode_set_position(mask: int, positions: list[int]) -> bytes:
-    """Redefine the current step count of the motors in ``mask`` (bit i = motor i+1): zeroing and restore."""
+    """Redefine the current step count of the motors in ``mask`` (bit i = motor i+1): zeroing."""
     return struct.pack(f"<B{len(positions)}i", mask, *positions)
 
 
