@@ -239,3 +239,37 @@ def test_a_combination_of_parameters_that_cannot_work_is_refused_and_nothing_cha
     ros_node.wait_for_subscribers(feedback, timeout=30.0)
     _feed(ros_node, feedback, commands, "a tendon command after the refusal")
     assert min(commands.snapshot()[-1].tensions) >= 2.0 - 1e-9 and process.alive
+
+
+def test_a_stopped_clock_shows_as_an_error_on_diagnostics(launch_node, ros_node):
+    """Issue 13: diagnostics on sim time went silent with /clock. On the steady clock they go on, and a second
+    without a control step is an ERROR."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from rosgraph_msgs.msg import Clock
+
+    launch_node("wrist_control", "controller_node", parameters={"use_sim_time": True})
+    clock = ros_node.publisher(Clock, "/clock")
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    ros_node.wait_for_subscribers(clock, timeout=30.0)
+    ticks = ros_node.collect(ControllerState, "/wrist/controller_state")
+    t = 1.0
+
+    def ticking() -> bool:
+        nonlocal t
+        t += 0.01
+        message = Clock()
+        message.clock.sec, message.clock.nanosec = int(t), round((t % 1.0) * 1e9)
+        clock.publish(message)
+        return len(ticks.snapshot()) >= 5
+
+    wait_until(ticking, 30.0, "control steps on sim time", interval=0.01)
+
+    def stalled(array) -> bool:
+        return any(
+            s.name.startswith("wrist_controller")
+            and s.level == DiagnosticStatus.ERROR
+            and "no control step" in s.message
+            for s in array.status
+        )
+
+    diagnostics.wait_for(predicate=stalled, timeout=10.0)  # /clock stopped: within ~2 s of the steady clock

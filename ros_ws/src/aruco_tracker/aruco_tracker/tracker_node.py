@@ -27,6 +27,7 @@ import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -161,8 +162,11 @@ class TrackerNode(Node):
             CameraInfo, "/camera/camera_info", self._on_camera_info, qos_profile_sensor_data
         )
         self.create_subscription(Image, "/camera/image_raw", self._on_image, qos_profile_sensor_data)
+        # On the steady clock: under use_sim_time a stopped /clock must still show on /diagnostics.
         self.diagnostics_timer = self.create_timer(
-            self._values["diagnostics_period"], self._publish_diagnostics
+            self._values["diagnostics_period"],
+            self._publish_diagnostics,
+            clock=Clock(clock_type=ClockType.STEADY_TIME),
         )
         self.get_logger().info(
             "tracking the wrist's marker bodies in /camera/image_raw; waiting for /camera/camera_info and images"
@@ -208,7 +212,9 @@ class TrackerNode(Node):
         if period_changed:
             self.destroy_timer(self.diagnostics_timer)
             self.diagnostics_timer = self.create_timer(
-                values["diagnostics_period"], self._publish_diagnostics
+                values["diagnostics_period"],
+                self._publish_diagnostics,
+                clock=Clock(clock_type=ClockType.STEADY_TIME),
             )
         return SetParametersResult(successful=True)
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.clock import JumpThreshold
+from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
@@ -69,7 +69,10 @@ class ControllerNode(Node):
         )
         self.create_service(SetBool, "~/hold", self.on_hold)
         self.create_timer(1.0 / self.parameters["rate"], self.on_control_timer)
-        self.create_timer(1.0, self.publish_diagnostics)
+        # On the steady clock: under use_sim_time a stopped /clock must still show on /diagnostics.
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.last_tick_steady: float | None = None
+        self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self.ticks = 0
         # Sim time restarted (backwards) or skipped ahead (forwards by more than a second): start over.
         self.jump_handle = self.get_clock().create_jump_callback(
@@ -177,6 +180,7 @@ class ControllerNode(Node):
         return response
 
     def on_control_timer(self) -> None:
+        self.last_tick_steady = self.steady.now().nanoseconds * 1e-9
         now = self.get_clock().now()
         result = self.loop.step(now.nanoseconds * 1e-9)
         self.last_result = result
@@ -242,6 +246,11 @@ class ControllerNode(Node):
         mode = result.mode if result is not None else "disabled"
         reason = result.reason if result is not None else "no control step yet"
         level = DiagnosticStatus.OK if not reason else DiagnosticStatus.WARN
+        if self.last_tick_steady is not None:
+            still = self.steady.now().nanoseconds * 1e-9 - self.last_tick_steady
+            if still > 1.0:  # the loop runs at its rate on the node clock: a second without a tick is a stop
+                level, mode = DiagnosticStatus.ERROR, "stalled"
+                reason = f"no control step for {still:.1f} s (is /clock running?)"
         values = [KeyValue(key="mode", value=mode), KeyValue(key="law", value=self.loop.mode)]
         values += [KeyValue(key=k, value=str(v)) for k, v in self.counters.items()]
         if result is not None and result.output is not None:
