@@ -242,8 +242,8 @@ def test_a_combination_of_parameters_that_cannot_work_is_refused_and_nothing_cha
 
 
 def test_a_stopped_clock_shows_as_an_error_on_diagnostics(launch_node, ros_node):
-    """Issue 13: diagnostics on sim time went silent with /clock. On the steady clock they go on, and a second
-    without a control step is an ERROR."""
+    """Issue 13: diagnostics on sim time went silent with /clock. On the steady clock (2 Hz) they go on, and half
+    a second without a control step is an ERROR: it shows within 1 s of /clock stopping."""
     from diagnostic_msgs.msg import DiagnosticStatus
     from rosgraph_msgs.msg import Clock
 
@@ -272,4 +272,4 @@ def test_a_stopped_clock_shows_as_an_error_on_diagnostics(launch_node, ros_node)
             for s in array.status
         )
 
-    diagnostics.wait_for(predicate=stalled, timeout=10.0)  # /clock stopped: within ~2 s of the steady clock
+    diagnostics.wait_for(predicate=stalled, timeout=10.0)  # /clock stopped: within 1 s of the steady clock

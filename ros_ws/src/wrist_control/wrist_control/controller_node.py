@@ -72,7 +72,7 @@ class ControllerNode(Node):
         # On the steady clock: under use_sim_time a stopped /clock must still show on /diagnostics.
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.last_tick_steady: float | None = None
-        self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
+        self.create_timer(0.5, self.publish_diagnostics, clock=self.steady)  # 2 Hz: a stop shows within 1 s
         self.ticks = 0
         # Sim time restarted (backwards) or skipped ahead (forwards by more than a second): start over.
         self.jump_handle = self.get_clock().create_jump_callback(
@@ -248,7 +248,9 @@ class ControllerNode(Node):
         level = DiagnosticStatus.OK if not reason else DiagnosticStatus.WARN
         if self.last_tick_steady is not None:
             still = self.steady.now().nanoseconds * 1e-9 - self.last_tick_steady
-            if still > 1.0:  # the loop runs at its rate on the node clock: a second without a tick is a stop
+            if (
+                still > 0.5
+            ):  # the loop ticks every 10 ms of the node clock: half a second without one is a stop
                 level, mode = DiagnosticStatus.ERROR, "stalled"
                 reason = f"no control step for {still:.1f} s (is /clock running?)"
         values = [KeyValue(key="mode", value=mode), KeyValue(key="law", value=self.loop.mode)]
