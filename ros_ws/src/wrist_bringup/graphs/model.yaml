@@ -1,5 +1,5 @@
 description: >
-  The GVS model service alone: /wrist_model/compute_dynamics, /wrist_model/compute_statics and the RViz
+  The GVS model service alone: wrist_model/compute_dynamics, /wrist_model/compute_statics and the RViz
   markers. Useful to query the model from a notebook or another machine.
 nodes:
   - name: wrist_model

@@ -3,20 +3,35 @@ description: >
   /camera/camera_info (started separately, e.g. usb_cam or v4l2_camera), and this project's nodes on the
   wall clock. Set the driver's port to the board's stable path under /dev/serial/by-id/ and its mapping
   in wrist_driver's YAML. The driver starts unconfigured (autostart false): activate it deliberately.
+  Under a namespace (namespace:=/left, with the camera driver's topics under it too) two rigs share a network.
+arguments:
+  port:
+    default: null
+    description: the Arduino's serial port (default wrist_driver.yaml's, a /dev/serial/by-id/ path)
+  mode:
+    default: null
+    description: the controller's law, computed_torque or pid (default wrist_control.yaml's)
+  use_sim_time:
+    default: false
+    description: every node on /clock (true when a bag or a simulator publishes it) or on the wall clock
 nodes:
   - name: wrist_driver
     package: wrist_driver
     executable: driver_node
     params_files: [wrist_driver/config/wrist_driver.yaml]
+    parameters: {port: $(var port), use_sim_time: $(var use_sim_time)}
   - name: aruco_tracker
     package: aruco_tracker
     executable: tracker_node
     params_files: [aruco_tracker/config/aruco_tracker.yaml]
+    parameters: {use_sim_time: $(var use_sim_time)}
   - name: wrist_controller
     package: wrist_control
     executable: controller_node
     params_files: [wrist_control/config/wrist_control.yaml]
+    parameters: {mode: $(var mode), use_sim_time: $(var use_sim_time)}
   - name: wrist_model
     package: wrist_model
     executable: model_node
     params_files: [wrist_model/config/wrist_model.yaml]
+    parameters: {use_sim_time: $(var use_sim_time)}

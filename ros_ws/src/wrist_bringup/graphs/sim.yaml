@@ -3,21 +3,39 @@ description: >
   firmware listens on a pseudo-terminal that the real driver opens), the tracker measures the rendered
   images, the controller closes the loop through the driver, and the model service answers queries.
   Every node in the loop runs on the sim's /clock, which advances in lockstep with them (wrist_sim README).
+  Under a namespace (namespace:=/left) the whole wrist moves: its topics, its services, its own /clock and
+  its emulated port, so two sim graphs run side by side on one host.
+arguments:
+  port:
+    default: /tmp/wrist_sim$(var namespace)/ttyWRIST
+    description: >-
+      the emulated Arduino's serial port (a link to a pseudo-terminal) that the driver opens; one graph
+      holds it at a time
+  mode:
+    default: null
+    description: the controller's law, computed_torque or pid (default wrist_control.yaml's)
+  use_sim_time:
+    default: true
+    description: >-
+      the loop's nodes on the sim's /clock (true; the lockstep needs it) or on the wall clock (only with
+      wrist_sim's lockstep false)
+# Each sim graph keeps its own time: under a namespace /clock moves with it (a no-op in the root).
+remappings: {/clock: clock}
 nodes:
   - name: wrist_sim
     package: wrist_sim
     executable: sim_node
     params_files: [wrist_sim/config/wrist_sim.yaml]
     parameters:
-      link_path: /tmp/wrist_sim/ttyWRIST
+      link_path: $(var port)
   - name: wrist_driver
     package: wrist_driver
     executable: driver_node
     params_files: [wrist_driver/config/wrist_driver.yaml]
     parameters:
-      use_sim_time: true
+      use_sim_time: $(var use_sim_time)
       autostart: true
-      port: /tmp/wrist_sim/ttyWRIST
+      port: $(var port)
       # The simulated rig's transmission (wrist_model config/wrist.yaml, motors section). zero_lengths are
       # the tendon lengths of the model's equilibrium under the 2 N pretension; the sim logs these values at
       # start and tests/test_sim_graph.py checks that they agree.
@@ -36,15 +54,15 @@ nodes:
     package: aruco_tracker
     executable: tracker_node
     params_files: [aruco_tracker/config/aruco_tracker.yaml]
-    parameters: {use_sim_time: true}
-    # The rig relays the tracker's joint states to /wrist/joint_states at their release time (the camera's
+    parameters: {use_sim_time: $(var use_sim_time)}
+    # The rig relays the tracker's joint states to wrist/joint_states at their release time (the camera's
     # and the tracker's latency, wrist_sim.yaml); the tracker's own output stays on this topic.
-    remappings: {/wrist/joint_states: /sim/tracker/joint_states}
+    remappings: {wrist/joint_states: sim/tracker/joint_states}
   - name: wrist_controller
     package: wrist_control
     executable: controller_node
     params_files: [wrist_control/config/wrist_control.yaml]
-    parameters: {use_sim_time: true}
+    parameters: {use_sim_time: $(var use_sim_time), mode: $(var mode)}
   - name: wrist_model
     package: wrist_model
     executable: model_node

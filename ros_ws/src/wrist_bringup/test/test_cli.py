@@ -27,6 +27,26 @@ def test_runner_dry_run_prints_every_node_command(capsys):
     assert all("--ros-args -r __node:=" in line for line in lines)
 
 
+def test_runner_takes_the_graphs_arguments_as_ros2_launch_does(capsys):
+    argv = ["sim", "namespace:=/left", "--dry-run", "mode:=pid", "port:=/tmp/left/tty"]
+    assert graph_runner.main(argv) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert all("-r __ns:=/left" in line and "-r /clock:=clock" in line for line in lines)
+
+
+def test_runner_shows_the_graphs_arguments(capsys):
+    assert graph_runner.main(["sim", "--show-args", "namespace:=/right"]) == 0
+    out = capsys.readouterr().out
+    for name in ("'namespace'", "'port'", "'mode'", "'use_sim_time'"):
+        assert name in out
+    assert "here: '/tmp/wrist_sim/right/ttyWRIST'" in out
+
+
+def test_runner_names_an_unknown_argument(capsys):
+    assert graph_runner.main(["sim", "prot:=/tmp/x", "--dry-run"]) == 2
+    assert "no argument named prot" in capsys.readouterr().err
+
+
 def test_runner_names_an_invalid_graph_file(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text("nodes:\n  - name: x\n")

@@ -1,6 +1,8 @@
 """graph_runner: start a graph of node processes from one YAML file, without ros2 launch.
 
     graph_runner sim                       # a graph shipped in wrist_bringup/graphs/sim.yaml
+    graph_runner sim namespace:=/left mode:=pid   # the graph's arguments, as ros2 launch takes them
+    graph_runner sim --show-args           # which arguments a graph has
     graph_runner path/to/graph.yaml --set wrist_sim.real_time_factor=2.0 --duration 30
 
 Logs of every node stream to stdout with the node's name as prefix. Ctrl-C (or SIGTERM) stops all nodes;
@@ -19,7 +21,9 @@ from wrist_bringup.graph import (
     Graph,
     GraphError,
     load_graph,
+    namespaced_params_yaml,
     overrides_yaml,
+    parse_argument_assignments,
     resolve_share_path,
     ros_arguments,
     with_overrides,
@@ -71,6 +75,12 @@ def child_specs(graph: Graph, workdir: Path) -> list[ChildSpec]:
         for path in params_files:
             if not path.exists():
                 raise GraphError(f"{graph.source}: node {spec.name}: params file {path} does not exist")
+        if spec.namespace:
+            namespaced = []
+            for index, path in enumerate(params_files):
+                namespaced.append(workdir / f"{spec.name}.params-{index}.yaml")
+                namespaced[-1].write_text(namespaced_params_yaml(path, spec.namespace))
+            params_files = namespaced
         overrides = None
         if spec.parameters:
             overrides = workdir / f"{spec.name}.overrides.yaml"
@@ -81,9 +91,27 @@ def child_specs(graph: Graph, workdir: Path) -> list[ChildSpec]:
     return children
 
 
+def show_arguments(graph: Graph) -> str:
+    """The graph's arguments, their descriptions and values, as ``ros2 launch --show-args`` lists them."""
+    lines = [f"Arguments of {graph.source} (pass arguments as '<name>:=<value>'):"]
+    for argument in graph.arguments:
+        default = "null: the params files' value" if argument.default is None else repr(argument.default)
+        lines += [
+            "",
+            f"    '{argument.name}':",
+            f"        {argument.description}",
+            f"        (default: {default}; here: {graph.values[argument.name]!r})",
+        ]
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="graph_runner", description=__doc__.split("\n\n")[0])
     parser.add_argument("graph", help="a graph YAML file, or the name of a graph shipped in wrist_bringup")
+    parser.add_argument(
+        "arguments", nargs="*", metavar="NAME:=VALUE", help="the graph's arguments (see --show-args)"
+    )
+    parser.add_argument("--show-args", action="store_true", help="list the graph's arguments and exit")
     parser.add_argument(
         "--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="override a parameter"
     )
@@ -94,17 +122,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_intermixed_args(argv)
     if args.duration is not None and args.duration <= 0:
         print(f"graph_runner: --duration must be > 0 s, got {args.duration}", file=sys.stderr)
         return 2
     with tempfile.TemporaryDirectory(prefix="graph-runner-") as workdir:
         try:
-            graph = with_overrides(load_graph(graph_path(args.graph)), args.set)
+            values = parse_argument_assignments(args.arguments, "graph_runner")
+            graph = with_overrides(load_graph(graph_path(args.graph), values), args.set)
             children = child_specs(graph, Path(workdir))
         except GraphError as error:
             print(f"graph_runner: {error}", file=sys.stderr)
             return 2
+        if args.show_args:
+            print(show_arguments(graph))
+            return 0
         if args.dry_run:
             for child in children:
                 print(" ".join(child.command))

@@ -121,20 +121,20 @@ class ModelNode(Node):
         self.statics_group = MutuallyExclusiveCallbackGroup()
         self.create_service(
             ComputeDynamics,
-            "/wrist_model/compute_dynamics",
+            "~/compute_dynamics",
             self._compute_dynamics,
             qos_profile=SERVICE_QOS,
             callback_group=self.dynamics_group,
         )
         self.create_service(
             ComputeStatics,
-            "/wrist_model/compute_statics",
+            "~/compute_statics",
             self._compute_statics,
             qos_profile=SERVICE_QOS,
             callback_group=self.statics_group,
         )
-        self.markers_publisher = self.create_publisher(MarkerArray, "/wrist_model/markers", 10)
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.markers_publisher = self.create_publisher(MarkerArray, "~/markers", 10)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.markers_timer = self._markers_timer(self.get_parameter("markers_period").value)
         self.diagnostics_timer = self.create_timer(
             self.get_parameter("diagnostics_period").value, self._publish_diagnostics

@@ -43,7 +43,7 @@ wrist_sim:
     # the rig publishes each on /wrist/joint_states at its frame's release time (exposure + camera_latency
     # + tracking_latency), so the tracker computes while the loop runs and the controller sees its result
     # exactly as late as configured.
-    tracker_joint_states: /sim/tracker/joint_states
+    tracker_joint_states: sim/tracker/joint_states
     # Hold /clock at 0 after start until ~/pause is called with false (a client can set up first).
     start_paused: false
     # The loop's delays, in sim time, whole numbers of steps. Exposure -> image on the wire (readout, camera

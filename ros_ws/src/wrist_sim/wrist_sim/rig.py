@@ -18,6 +18,8 @@ compliance) that make them agree, and the sim graph passes them to the driver.
 
 from __future__ import annotations
 
+import fcntl
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,6 +54,32 @@ class RigConfig:
     payload_mass: float = (
         0.0  # kg held at the hand's centre of mass (the controller's model does not know it)
     )
+
+
+class PortInUseError(RuntimeError):
+    """The emulated port's path belongs to another running rig."""
+
+
+def claim_port(link_path: str):
+    """Hold ``<link_path>.lock`` (flock) for as long as the returned file stays open, or raise
+    PortInUseError naming the process that holds it. The emulator replaces whatever link is at its path, so
+    without this a second sim graph on the same path would take the first one's driver away from it."""
+    lock = open(f"{link_path}.lock", "a+")  # noqa: SIM115 - held for the rig's life
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        lock.seek(0)
+        holder = lock.read().strip() or "another process"
+        lock.close()
+        raise PortInUseError(
+            f"{link_path} is the emulated port of a simulated rig still running ({holder}): give this graph "
+            "its own (port:=PATH, or a namespace:=, which moves the default port with it)"
+        ) from None
+    lock.seek(0)
+    lock.truncate()
+    lock.write(f"pid {os.getpid()}\n")
+    lock.flush()
+    return lock
 
 
 class SimulatedRig:
@@ -93,13 +121,18 @@ class SimulatedRig:
         return self.time_ns * 1e-9
 
     def start(self) -> SimulatedRig:
+        self._port_lock = None
         if self.config.link_path:
             Path(self.config.link_path).parent.mkdir(parents=True, exist_ok=True)
+            self._port_lock = claim_port(self.config.link_path)
         self.emulator.start()
         return self
 
     def stop(self) -> None:
         self.emulator.stop()
+        if getattr(self, "_port_lock", None) is not None:
+            self._port_lock.close()  # releases the flock; the file stays (unlinking it would race a claimant)
+            self._port_lock = None
 
     @property
     def port(self) -> str:

@@ -13,6 +13,7 @@ Services  ~/pause (std_srvs/SetBool): true stops /clock at the next step boundar
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from collections import deque
@@ -36,7 +37,7 @@ from wrist_control.ros_parameters import declare, package_defaults
 from wrist_interfaces.msg import ArucoMarkers, ControllerState
 from wrist_sim.lockstep import LockstepMonitor, LoopTiming, Schedule
 from wrist_sim.parameters import SPECS
-from wrist_sim.rig import RigConfig, SimulatedRig
+from wrist_sim.rig import PortInUseError, RigConfig, SimulatedRig
 from wrist_sim.sim_clock import SimClock
 
 JOINT_NAMES = ["wrist_flexion", "wrist_deviation"]
@@ -111,15 +112,13 @@ class SimNode(Node):
         self.camera_info.header.frame_id = self.rig.renderer.camera.frame_id or "camera_optical_frame"
 
         self.clock_publisher = self.create_publisher(ClockMsg, "/clock", 10)
-        self.image_publisher = self.create_publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
-        self.info_publisher = self.create_publisher(
-            CameraInfo, "/camera/camera_info", qos_profile_sensor_data
-        )
+        self.image_publisher = self.create_publisher(Image, "camera/image_raw", qos_profile_sensor_data)
+        self.info_publisher = self.create_publisher(CameraInfo, "camera/camera_info", qos_profile_sensor_data)
         # Deep histories: a reliable recorder that lags (a loaded machine) still gets every sample.
-        self.truth_publisher = self.create_publisher(JointState, "/sim/ground_truth", RECORDED)
-        self.joint_state_publisher = self.create_publisher(JointState, "/wrist/joint_states", RECORDED)
-        self.tendons_publisher = self.create_publisher(JointState, "/sim/tendons", RECORDED)
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.truth_publisher = self.create_publisher(JointState, "sim/ground_truth", RECORDED)
+        self.joint_state_publisher = self.create_publisher(JointState, "wrist/joint_states", RECORDED)
+        self.tendons_publisher = self.create_publisher(JointState, "sim/tendons", RECORDED)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
 
         # Acknowledgements of the loop, received on the executor's threads, read by the rig's thread.
         self._acknowledged_frames: set[int] = set()  # image stamps (ns) the tracker has handled
@@ -133,17 +132,17 @@ class SimNode(Node):
         # publishes a frame's joint state before its markers.
         self._tracked: dict[int, JointState] = {}  # image stamp (ns) -> the tracker's joint state
         self.create_subscription(JointState, p["tracker_joint_states"], self.on_tracked, 50)
-        self.create_subscription(ArucoMarkers, "/aruco/markers", self.on_markers, 50)
+        self.create_subscription(ArucoMarkers, "aruco/markers", self.on_markers, 50)
         self.create_subscription(
             ControllerState,
-            "/wrist/controller_state",
+            "wrist/controller_state",
             self.on_controller_state,
             50,
         )
         self._states_lock = threading.Lock()
         self._frame_lock = threading.Lock()
         self._driver_command_publishers = 0  # from the driver's /diagnostics
-        self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 10)
+        self.create_subscription(DiagnosticArray, "diagnostics", self.on_diagnostics, 10)
         self._pause_requested = p["start_paused"]
         self._paused = threading.Event()
         self._resume = threading.Event()
@@ -211,6 +210,7 @@ class SimNode(Node):
         self.monitor.notify()
 
     def _publishers_of(self, topic: str, fallback: str) -> str:
+        topic = self.resolve_topic_name(topic)
         names = sorted({info.node_name for info in self.get_publishers_info_by_topic(topic)})
         return ", ".join(names) or f"{fallback} (no publisher on {topic})"
 
@@ -236,17 +236,17 @@ class SimNode(Node):
                 "tracker",
                 "subscribe to /camera/image_raw",
                 lambda: self.image_publisher.get_subscription_count() > 0,
-                "/aruco/markers",
+                "aruco/markers",
             ),
             (
                 "controller",
                 "publish /wrist/controller_state and /wrist/tendon_command, subscribe to /clock",
                 lambda: (
-                    self.count_publishers("/wrist/controller_state") > 0
-                    and self.count_publishers("/wrist/tendon_command") > 0
+                    self.count_publishers(self.resolve_topic_name("wrist/controller_state")) > 0
+                    and self.count_publishers(self.resolve_topic_name("wrist/tendon_command")) > 0
                     and self.clock_publisher.get_subscription_count() > 0
                 ),
-                "/wrist/controller_state",
+                "wrist/controller_state",
             ),
             ("driver", "subscribe to /wrist/tendon_command", self._driver_subscribed, None),
             (
@@ -259,8 +259,7 @@ class SimNode(Node):
                 "controller",
                 "be matched to /clock and /wrist/joint_states",
                 lambda: (
-                    self._matched_all(self.clock_publisher, "/clock")
-                    and self._matched_all(self.joint_state_publisher, "/wrist/joint_states")
+                    self._matched_all(self.clock_publisher) and self._matched_all(self.joint_state_publisher)
                 ),
                 None,
             ),
@@ -284,19 +283,19 @@ class SimNode(Node):
                 values = {kv.key: kv.value for kv in status.values}
                 self._driver_command_publishers = int(values.get("command_publishers", "0") or 0)
 
-    def _matched_all(self, publisher, topic: str) -> bool:
-        """Every node that subscribes to ``topic`` (as the rig sees the graph) is matched to ``publisher``."""
-        subscribers = len(self.get_subscriptions_info_by_topic(topic))
+    def _matched_all(self, publisher) -> bool:
+        """Every node that subscribes to the publisher's topic (as the rig sees the graph) is matched to it."""
+        subscribers = len(self.get_subscriptions_info_by_topic(publisher.topic_name))
         return subscribers > 0 and publisher.get_subscription_count() >= subscribers
 
     def _driver_subscribed(self) -> bool:
         """The node that publishes /wrist/motor_state (the driver) subscribes to /wrist/tendon_command."""
         drivers = {
-            (i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic("/wrist/motor_state")
+            (i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic("wrist/motor_state")
         }
         return any(
             (i.node_namespace, i.node_name) in drivers
-            for i in self.get_subscriptions_info_by_topic("/wrist/tendon_command")
+            for i in self.get_subscriptions_info_by_topic("wrist/tendon_command")
         )
 
     def publish_clock(self) -> None:
@@ -333,7 +332,7 @@ class SimNode(Node):
                         f"its /aruco/markers for the frame stamped {frame.stamp * 1e-9:.3f} s",
                         lambda s=frame.stamp: s in self._acknowledged_frames,
                         resend=lambda i=image: self.publish_frame(i),
-                        who=lambda: self._publishers_of("/aruco/markers", "aruco_tracker"),
+                        who=lambda: self._publishers_of("aruco/markers", "aruco_tracker"),
                     )
                     self._acknowledged_frames.discard(frame.stamp)
                 tracked = self._tracked.pop(frame.stamp, None)
@@ -350,7 +349,7 @@ class SimNode(Node):
                     f"its /wrist/controller_state stamped {t_ns * 1e-9:.3f} s (its tick at that sim time)",
                     lambda t=t_ns: t in self._controller_states,
                     resend=self.publish_clock,
-                    who=lambda: self._publishers_of("/wrist/controller_state", "wrist_controller"),
+                    who=lambda: self._publishers_of("wrist/controller_state", "wrist_controller"),
                 )
                 with self._states_lock:
                     commanded, used = self._controller_states.pop(t_ns, (False, 0))
@@ -372,7 +371,7 @@ class SimNode(Node):
                         f"the command stamped {t_ns * 1e-9:.3f} s to reach the emulated Arduino "
                         "(refused? see the driver's /diagnostics)",
                         lambda n=commands_expected: rig.emulator.targets_received >= n,
-                        who=lambda: self._publishers_of("/wrist/motor_state", "wrist_driver"),
+                        who=lambda: self._publishers_of("wrist/motor_state", "wrist_driver"),
                     )
                     if not reached:  # refused or lost: named in the error; wait for the next one only
                         commands_expected = rig.emulator.targets_received
@@ -385,7 +384,7 @@ class SimNode(Node):
                         "driver",
                         "any frame (heartbeat, status poll or command) before the firmware watchdog expires",
                         lambda ms=last: rig.emulator.last_frame_ms != ms or not rig.emulator.enabled,
-                        who=lambda: self._publishers_of("/wrist/motor_state", "wrist_driver"),
+                        who=lambda: self._publishers_of("wrist/motor_state", "wrist_driver"),
                     )
             self.hold_while_paused()
             self._stop.wait(self.clock_state.wall_delay())
@@ -512,12 +511,16 @@ def main(args: list[str] | None = None) -> None:
     node = None
     # Single-threaded: rclpy's multi-threaded executor spins on the GIL and starves the rig's threads.
     executor = SingleThreadedExecutor()
+    failed = False
     try:
         node = SimNode()
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except PortInUseError as error:  # a stop with its reason, not a traceback
+        rclpy.logging.get_logger("wrist_sim").fatal(str(error))
+        failed = True
     except RuntimeError:
         # Stopped mid-callback: rclpy raises from a handle the shutdown already invalidated (seen:
         # "Unable to convert call argument" in take_message). After a shutdown that is a stop, not a failure.
@@ -528,3 +531,5 @@ def main(args: list[str] | None = None) -> None:
             node.destroy_node()
         executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
+    if failed:
+        sys.exit(1)
