@@ -296,15 +296,13 @@ def run_graph(
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     link = str(workdir / f"ttyWRIST-{controller}-{plant}")
     overrides = [
-        f"wrist_sim.link_path={link}",
-        f"wrist_driver.port={link}",
-        f"wrist_controller.mode={CONTROLLERS[controller]}",
         "wrist_sim.start_paused=true",
         f"wrist_sim.real_time_factor={args.real_time_factor}",
         f"wrist_sim.seed={args.seed}",
         *PLANTS[plant],
     ]
-    graph = with_overrides(load_graph(graph_path("sim")), overrides)
+    arguments = {"port": link, "mode": CONTROLLERS[controller]}
+    graph = with_overrides(load_graph(graph_path("sim"), arguments), overrides)
     sim_parameters = {**sim_defaults(), **graph.node("wrist_sim").parameters}
     run_directory = workdir / f"{controller}-{plant}"
     run_directory.mkdir(parents=True, exist_ok=True)
