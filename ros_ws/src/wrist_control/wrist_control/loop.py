@@ -13,6 +13,7 @@ import numpy as np
 from .controllers import ComputedTorqueController, ControlOutput, KinematicPIDController
 from .governor import ReferenceGovernor
 from .reference import SampledReference
+from .trajectories import LIMIT
 
 MODES = ("computed_torque", "pid")
 
@@ -108,8 +109,29 @@ class ControlLoop:
         self.governor.reset()
         self.controller.integral[:] = 0.0
 
-    def set_reference(self, reference: SampledReference) -> None:
+    def set_reference(self, reference, t: float | None = None) -> None:
+        """Follow ``reference`` (anything with ``sample(t)``). Given ``t``, the time it arrived, a
+        SampledReference is followed as joint_trajectory_controller does: from the current desired state to its
+        first point over that point's time_from_start (reference.py), not by jumping there."""
+        if t is not None and isinstance(reference, SampledReference):
+            state = self.current_state(t, resting=reference.start_time > t)
+            if state is not None:
+                reference = reference.starting_from(*state, t)
         self.reference = reference
+
+    def current_state(self, t: float, resting: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where the desired motion is at t (angles, rates): the governor's, carried at its rate from its last
+        step to t; else the measured pose at rest (the loop starts there); None before any feedback. ``resting``:
+        where it can come to rest instead (decelerating at the governor's bound, as ``hold`` does), at rest."""
+        if self.governor.state is not None:
+            if resting:
+                return np.clip(self.governor.stopping_point(), -LIMIT, LIMIT), np.zeros(2)
+            angles, rates = self.governor.state
+            elapsed = 0.0 if self.governor.last_time is None else max(0.0, t - self.governor.last_time)
+            return angles + rates * elapsed, rates.copy()
+        if self.feedback is not None:
+            return self.feedback[1].copy(), np.zeros(2)
+        return None
 
     def hold(self, enable: bool, t: float) -> str:
         """Freeze the desired angles where they are now (``enable``), or follow the reference again."""
