@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 from builtin_interfaces.msg import Duration
@@ -273,3 +274,59 @@ def test_a_stopped_clock_shows_as_an_error_on_diagnostics(launch_node, ros_node)
         )
 
     diagnostics.wait_for(predicate=stalled, timeout=10.0)  # /clock stopped: within 1 s of the steady clock
+
+
+def test_a_one_point_trajectory_is_a_move_not_a_jump(launch_node, ros_node):
+    """Issue 12: one point, 20° of flexion at time_from_start 2 s, made the desired angle jump there at once.
+    As joint_trajectory_controller does, the move now starts from the current state (the held measured pose,
+    0) and reaches the point over its 2 s: the desired angle never changes faster than the cubic to it."""
+    from rcl_interfaces.srv import GetParameters
+
+    process = launch_node("wrist_control", "controller_node")
+    states = ros_node.collect(ControllerState, "/wrist/controller_state", qos=1000)
+    feedback = ros_node.publisher(JointState, "/wrist/joint_states")
+    reference = ros_node.publisher(JointTrajectory, "/wrist/reference")
+    ros_node.wait_for_subscribers(feedback, timeout=30.0)
+    ros_node.wait_for_subscribers(reference, timeout=30.0)
+    _feed(ros_node, feedback, states, "the first measured pose held", predicate=lambda s: s.desired_positions)
+    target, duration = math.radians(20.0), 2.0
+    point = JointTrajectoryPoint(positions=[target, 0.0], time_from_start=Duration(sec=int(duration)))
+    reference.publish(JointTrajectory(joint_names=JOINTS, points=[point]))  # stamp zero: from now
+
+    def arrived(state):
+        return state.desired_positions and abs(state.desired_positions[0] - target) < 1e-9
+
+    _feed(ros_node, feedback, states, "the desired flexion at 20°", predicate=arrived)
+    followed = [s for s in states.snapshot() if s.desired_positions]
+    followed = followed[: next(i for i, s in enumerate(followed) if arrived(s)) + 1]
+    assert followed[0].desired_positions[0] == 0.0  # the pose held before the trajectory
+    # From rest to rest over T, a cubic's rate peaks at 3Δ/(2T) (0.26 rad/s); the jump the governor made of
+    # the old reference ran at its max_rate (1 rad/s). Between two states stamped dt apart, then, at most:
+    peak_rate = 3.0 * target / (2.0 * duration)
+    for before, after in itertools.pairwise(followed):
+        dt = (after.header.stamp.sec - before.header.stamp.sec) + 1e-9 * (
+            after.header.stamp.nanosec - before.header.stamp.nanosec
+        )
+        change = abs(after.desired_positions[0] - before.desired_positions[0])
+        # (+1 µs: the node's times are float seconds since the epoch, 0.24 µs apart)
+        assert change <= peak_rate * (dt + 1e-6), f"desired flexion moved {change:.6f} rad in {dt:.4f} s"
+    assert any(0.0 < s.desired_positions[0] < target for s in followed)  # it moved, in between
+    request = GetParameters.Request(names=["max_tension"])
+    max_tension = ros_node.call(GetParameters, "/wrist_controller/get_parameters", request, timeout=30.0)
+    max_tension = max_tension.values[0].double_value
+    tensions = [t for s in followed for t in s.tensions]
+    assert tensions and max(tensions) < max_tension and process.alive
+
+
+def test_a_namespace_moves_the_whole_controller(launch_node, ros_node):
+    """Every name is relative: under __ns:=/left the controller reads /left/wrist/joint_states, publishes
+    /left/wrist/controller_state and /left/diagnostics, and says so when it starts."""
+    process = launch_node("wrist_control", "controller_node", remappings={"__ns": "/left"})
+    states = ros_node.collect(ControllerState, "/left/wrist/controller_state")
+    diagnostics = ros_node.collect(DiagnosticArray, "/left/diagnostics")
+    feedback = ros_node.publisher(JointState, "/left/wrist/joint_states")
+    ros_node.wait_for_subscribers(feedback, timeout=30.0)
+    _feed(ros_node, feedback, states, "a state with the namespaced feedback",
+          predicate=lambda s: list(s.measured_positions) == [0.0, 0.0])  # fmt: skip
+    diagnostics.wait_for(1, timeout=10.0)
+    assert "waiting for /left/wrist/joint_states" in process.log() and process.alive

@@ -1,4 +1,8 @@
-"""wrist_control controller_node: closes the loop from /wrist/joint_states to /wrist/tendon_command."""
+"""wrist_control controller_node: closes the loop from wrist/joint_states to wrist/tendon_command.
+
+Every name is relative (``~/`` for its own services), so ``--ros-args -r __ns:=/left`` moves the whole wrist:
+in the root namespace they are /wrist/joint_states, /wrist/tendon_command, /diagnostics...
+"""
 
 from __future__ import annotations
 
@@ -51,18 +55,18 @@ class ControllerNode(Node):
         self.feedback_stamp = None  # builtin_interfaces/Time of the latest joint state
 
         # 1000 deep (10 s at 100 Hz): a reliable recorder that lags on a loaded machine loses no sample.
-        self.command_publisher = self.create_publisher(TendonCommand, "/wrist/tendon_command", 1000)
-        self.state_publisher = self.create_publisher(ControllerState, "/wrist/controller_state", 1000)
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.command_publisher = self.create_publisher(TendonCommand, "wrist/tendon_command", 1000)
+        self.state_publisher = self.create_publisher(ControllerState, "wrist/controller_state", 1000)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.estimate_publisher = self.create_publisher(ModelEstimate, "~/model_estimate", 10)
-        self.create_subscription(JointState, "/wrist/joint_states", self.on_joint_state, 10)
-        self.create_subscription(JointState, "/wrist/motor_state", self.on_motor_state, 10)
+        feedback = self.create_subscription(JointState, "wrist/joint_states", self.on_joint_state, 10)
+        self.create_subscription(JointState, "wrist/motor_state", self.on_motor_state, 10)
         # Keep all: a burst of references is counted one by one (a KEEP_LAST queue overwrote the excess of a
         # 200-reference burst unseen, and the middleware reported none of it lost); a reliable publisher that
         # outruns the node is held back instead.
-        self.create_subscription(
+        references = self.create_subscription(
             JointTrajectory,
-            "/wrist/reference",
+            "wrist/reference",
             self.on_reference,
             QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE),
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.on_references_lost),
@@ -81,8 +85,9 @@ class ControllerNode(Node):
         )
         clock = "sim time (/clock)" if self.get_parameter("use_sim_time").value else "the wall clock"
         self.get_logger().info(
-            f"{self.loop.mode} at {self.parameters['rate']:g} Hz on {clock}; waiting for /wrist/joint_states "
-            "(then holding the first measured pose) and a /wrist/reference"
+            f"{self.loop.mode} at {self.parameters['rate']:g} Hz on {clock}; waiting for {feedback.topic_name} "
+            f"(then holding the first measured pose) and a {references.topic_name}; commanding on "
+            f"{self.command_publisher.topic_name}"
         )
 
     def now(self) -> float:
@@ -145,6 +150,7 @@ class ControllerNode(Node):
 
     def on_reference(self, message: JointTrajectory) -> None:
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+        now = self.now()  # one instant: a zero stamp starts the trajectory exactly where its move starts
         try:
             reference = SampledReference(
                 message.joint_names,
@@ -152,18 +158,21 @@ class ControllerNode(Node):
                 [p.positions for p in message.points],
                 [p.velocities for p in message.points],
                 [p.accelerations for p in message.points],
-                start_time=stamp if stamp > 0.0 else self.now(),
+                start_time=stamp if stamp > 0.0 else now,
             )
         except ReferenceError as error:
             return self.refuse("references_refused", f"/wrist/reference refused: {error}")
         previous = self.loop.reference
-        if previous is not None and previous.end_time > self.now():
+        if previous is not None and previous.end_time > now:
             self.counters["references_superseded"] += 1
-        self.loop.set_reference(reference)
+        # From the current desired state to the first point over its time_from_start (joint_trajectory_controller).
+        self.loop.set_reference(reference, now)
         self.counters["references_accepted"] += 1
+        moves = self.loop.reference is not reference  # a start state prepended, see reference.py
         self.get_logger().info(
             f"following a reference of {len(message.points)} points, "
-            f"{reference.end_time - reference.start_time:.2f} s "
+            f"{reference.end_time - reference.start_time:.2f} s"
+            f"{' from the current desired state' if moves else ''} "
             f"({self.counters['references_accepted']} accepted, {self.counters['references_superseded']} "
             "superseded so far)",
             throttle_duration_sec=1.0,
