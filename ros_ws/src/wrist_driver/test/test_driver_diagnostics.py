@@ -118,3 +118,87 @@ def test_a_still_sim_clock_while_inactive_or_briefly_is_no_warning():
     assert (
         report(snapshot(), supervision=Supervision(clock_stalled_for=9.0), state="inactive").level == Level.OK
     )
+
+
+# -- the dead peers: a stopped /clock, the commanding node gone --------------------------------------------
+
+
+def test_a_stopped_sim_clock_is_an_error_in_every_state_naming_clock_and_marks_its_values_stale():
+    stopped = Supervision(clock_stalled_for=0.6, clock_time=12.5, clock_publishers=0)
+    for state in ("active", "inactive", "unconfigured"):
+        snap = None if state == "unconfigured" else snapshot()
+        result = report(snap, supervision=stopped, state=state)
+        assert result.level == Level.ERROR, state
+        assert (
+            result.message.startswith("no /clock for 0.6 s") and "is the simulator running?" in result.message
+        )
+        assert "no publisher on /clock" in result.message and "12.500" in result.message
+        values = dict(result.values)
+        assert (values["node_clock_stale"], values["node_clock_s"], values["clock_publishers"]) == (
+            "true",
+            "12.5000",
+            "0",
+        )
+    paused = report(snapshot(), supervision=dataclasses.replace(stopped, clock_publishers=1))
+    assert "1 publisher on /clock: paused or stuck?" in paused.message
+
+
+def test_a_sim_clock_still_briefly_or_not_started_is_no_error():
+    brief = report(
+        snapshot(), supervision=Supervision(clock_stalled_for=0.4, clock_time=12.5, clock_publishers=1)
+    )
+    assert brief.level == Level.OK and dict(brief.values)["node_clock_stale"] == "false"
+    # At 0: no /clock yet, or the simulator holding it there while it starts: the start-up is no ERROR.
+    waiting = report(
+        snapshot(), supervision=Supervision(clock_stalled_for=3.0, clock_time=0.0, clock_publishers=1)
+    )
+    assert waiting.level == Level.WARN and "has not started" in waiting.message
+    assert dict(waiting.values)["node_clock_stale"] == "true"
+    # On system time there is no sim clock to watch.
+    system = dict(report(snapshot(), supervision=Supervision()).values)
+    assert (system["node_clock_stale"], system["node_clock_s"], system["clock_publishers"]) == (
+        "false",
+        "",
+        "",
+    )
+
+
+def test_a_device_error_outranks_a_stopped_clock():
+    stopped = Supervision(clock_stalled_for=5.0, clock_time=1.0, clock_publishers=0)
+    result = report(snapshot(state=ConnectionState.DISCONNECTED, error="EIO"), supervision=stopped)
+    assert result.level == Level.ERROR and "disconnected" in result.message
+    assert dict(result.values)["node_clock_stale"] == "true"
+
+
+def test_the_commanding_node_gone_is_an_error_naming_it_and_a_quiet_one_only_a_warning():
+    quiet = Supervision(
+        commander="/wrist_controller (publisher gid 01)", publishers=1, holding_for=0.3, holds=1
+    )
+    assert report(snapshot(), supervision=quiet).level == Level.WARN
+    gone = dataclasses.replace(quiet, publishers=0, commander_gone=True)
+    result = report(snapshot(), supervision=gone)
+    assert result.level == Level.ERROR
+    assert result.message == (
+        "the commanding node /wrist_controller (publisher gid 01) is gone (no publisher left on "
+        "/wrist/tendon_command); motors holding"
+    )
+    values = dict(result.values)
+    assert values["command_source_gone"] == "true" and values["last_command_source"].startswith(
+        "/wrist_controller"
+    )
+    assert values["motors_enabled"] == "true"  # holding: still enabled, as the device says
+    other = report(
+        snapshot(),
+        supervision=dataclasses.replace(gone, publishers=1, command_topic="/left/wrist/tendon_command"),
+    )
+    assert "not among the 1 publisher(s) on /left/wrist/tendon_command" in other.message
+    # Deactivated, nobody is expected to command: no ERROR.
+    idle = dataclasses.replace(gone, holding_for=None)  # the watchdog is disarmed while inactive
+    assert report(snapshot(), supervision=idle, state="inactive").level == Level.OK
+
+
+def test_the_command_topic_named_is_the_resolved_one():
+    result = report(
+        snapshot(), supervision=Supervision(publishers=2, command_topic="/left/wrist/tendon_command")
+    )
+    assert "2 publishers on /left/wrist/tendon_command" in result.message

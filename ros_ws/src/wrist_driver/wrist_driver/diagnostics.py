@@ -3,19 +3,26 @@
 Levels, the first that applies:
 
 - ERROR: configure failed; the device is disconnected; active with the device's step positions unknown (a
-  reboot: the motors are held off until re-zeroed).
+  reboot: the motors are held off until re-zeroed). Then the dead peers, in any lifecycle state: on sim
+  time that had started (read more than 0), the node clock has stood still for CLOCK_STOP_ERROR s of
+  steady time ("no /clock for X s: is the simulator running?"; a paused simulator looks the same, and the
+  count of /clock publishers tells the two apart); while active, the node that commanded has left the
+  graph ("the commanding node ... is gone ...; motors holding").
 - WARN: unconfigured; inactive with the positions unknown; the firmware's watchdog tripped and the motors
   are off; the last reply is older than ack_age_warn; the command watchdog holds the motors ("no command
-  for X s (holding)"); another publisher's commands were refused within the last SECOND_SOURCE_WINDOW s;
-  active on sim time that has not moved for CLOCK_STALL_WARN s of wall time (the sim paused or /clock
-  lost: nothing times out meanwhile); more than one publisher on /wrist/tendon_command.
-- OK otherwise.
+  for X s (holding)": a commander that went quiet, still in the graph); another publisher's commands were
+  refused within the last SECOND_SOURCE_WINDOW s; active on sim time that has not started for
+  CLOCK_STALL_WARN s of wall time (no /clock yet, or the simulator holds it at 0 while it starts: nothing
+  times out meanwhile); more than one publisher on the command topic.
+- OK otherwise (a driver that never had a commander has none to miss).
 
 Every counter is reported, so nothing refused, limited or failed goes unseen, and values that can go stale
 say so: ``motors_enabled`` is the last confirmed state of a connected device (false while disconnected:
 the firmware watchdog switches the motors off once the host goes quiet), ``device_status_stale`` is true
 while the device values shown (its counters, positions) are from before the link was lost, and the ages of
-the last status and of the last command are given on the wall clock (and the command's also on the node's).
+the last status and of the last command are given on the wall clock (and the command's also on the node's);
+``node_clock_stale`` is true while the node clock has stood still for CLOCK_STOP_ERROR s, so what is on it
+(``last_command_age_s``, ``node_clock_s``, the header stamp) is from when it stopped.
 
 :class:`RetryLog` decides which failures of a retried action (autostart's configure) are worth a log line.
 """
@@ -29,7 +36,10 @@ from wrist_driver.commands import REFUSAL_CATEGORIES
 from wrist_driver.connection import ConnectionState, Snapshot
 
 SECOND_SOURCE_WINDOW = 2.0  # s (wall) a refused second publisher keeps /diagnostics at WARN
-CLOCK_STALL_WARN = 1.0  # s (wall) of a still sim clock, while active, before /diagnostics says so
+CLOCK_STALL_WARN = 1.0  # s (wall) of a sim clock not yet started, while active, before /diagnostics says so
+# s (steady) of a sim clock standing still, once started, before it is an ERROR: with the driver's 20 Hz
+# watch of the clock and a report as soon as it is, a stopped /clock shows within 1 s (issue 13).
+CLOCK_STOP_ERROR = 0.5
 
 
 class Level(enum.IntEnum):
@@ -59,7 +69,7 @@ class Supervision:
 
     envelope: str = ""  # the command envelope in force
     source: str = ""  # the commanding publisher ('' none)
-    publishers: int = 0  # matched on /wrist/tendon_command
+    publishers: int = 0  # matched on the command topic
     sources_seen: int = 0  # distinct publishers whose commands arrived
     identity: str = ""  # how publishers are told apart, or why they cannot be
     second_source: str = ""  # another publisher refused within SECOND_SOURCE_WINDOW ('' none)
@@ -69,6 +79,11 @@ class Supervision:
     last_command_age: float | None = None  # on the node clock (sim time under the simulated rig)
     last_command_wall_age: float | None = None  # on the steady clock
     clock_stalled_for: float | None = None  # wall time the node's sim clock stood still (None: not sim)
+    clock_time: float | None = None  # the node's sim clock (None: not sim); 0 until sim time starts
+    clock_publishers: int | None = None  # publishers on /clock (None: not sim)
+    command_topic: str = "/wrist/tendon_command"  # resolved (namespace, remapping)
+    commander: str = ""  # the publisher whose commands were last accepted while active ('' none yet)
+    commander_gone: bool = False  # ... and it has left the graph
 
 
 @dataclass(frozen=True)
@@ -80,6 +95,11 @@ class Report:
 
 def _age(value: float | None) -> str:
     return "" if value is None else f"{value:.4f}"
+
+
+def clock_stopped(stalled: float | None, started: bool) -> bool:
+    """Sim time, once started, has stood still for CLOCK_STOP_ERROR s (steady): /clock stopped."""
+    return started and stalled is not None and stalled > CLOCK_STOP_ERROR
 
 
 def driver_report(
@@ -152,6 +172,10 @@ def driver_report(
             (f"targets_failed_{key}", str(count))
             for key, count in sorted(snapshot.counters.failures_by_reason.items())
         ]
+    if level < Level.ERROR:
+        fault = _peer_fault(lifecycle_state, supervision)
+        if fault:
+            level, message = Level.ERROR, fault
     if level == Level.OK:
         level, message = _supervision_level(lifecycle_state, supervision, message)
     values += [
@@ -177,8 +201,48 @@ def driver_report(
         ("last_command_age_s", _age(supervision.last_command_age)),
         ("last_command_wall_age_s", _age(supervision.last_command_wall_age)),
         ("node_clock_stalled_s", _age(supervision.clock_stalled_for)),
+        ("node_clock_stale", str(_clock_stale(supervision)).lower()),
+        ("node_clock_s", "" if supervision.clock_time is None else f"{supervision.clock_time:.4f}"),
+        (
+            "clock_publishers",
+            "" if supervision.clock_publishers is None else str(supervision.clock_publishers),
+        ),
+        ("last_command_source", supervision.commander),
+        ("command_source_gone", str(supervision.commander_gone).lower()),
     ]
     return Report(level, message, values)
+
+
+def _clock_stale(supervision: Supervision) -> bool:
+    stalled = supervision.clock_stalled_for
+    return stalled is not None and stalled > CLOCK_STOP_ERROR
+
+
+def _peer_fault(lifecycle_state: str, supervision: Supervision) -> str:
+    """Why a peer the driver depends on is dead ('' none): the simulator's /clock, the commanding node."""
+    stalled, started = supervision.clock_stalled_for, bool(supervision.clock_time)
+    if clock_stopped(stalled, started):
+        publishers = supervision.clock_publishers
+        if publishers == 0:
+            who = "no publisher on /clock"
+        elif publishers is None:
+            who = "publishers on /clock unknown"
+        else:
+            who = f"{publishers} publisher{'s' if publishers != 1 else ''} on /clock: paused or stuck?"
+        return (
+            f"no /clock for {stalled:.1f} s (sim time stands at {supervision.clock_time:.3f} s; {who}): "
+            "is the simulator running?"
+        )
+    if lifecycle_state == "active" and supervision.commander_gone:
+        topic = supervision.command_topic
+        where = (
+            f"no publisher left on {topic}"
+            if supervision.publishers == 0
+            else f"not among the {supervision.publishers} publisher(s) on {topic}"
+        )
+        held = "holding" if supervision.holding_for is not None else "at its last command's targets"
+        return f"the commanding node {supervision.commander or 'unknown'} is gone ({where}); motors {held}"
+    return ""
 
 
 def _supervision_level(lifecycle_state: str, supervision: Supervision, ok_message: str) -> tuple[Level, str]:
@@ -193,12 +257,12 @@ def _supervision_level(lifecycle_state: str, supervision: Supervision, ok_messag
     stalled = supervision.clock_stalled_for
     if lifecycle_state == "active" and stalled is not None and stalled > CLOCK_STALL_WARN:
         return Level.WARN, (
-            f"sim time has not advanced for {stalled:.1f} s (the sim paused, or /clock lost): the command "
-            "watchdog waits for it"
+            f"sim time has not advanced for {stalled:.1f} s (it has not started: no /clock yet, or the "
+            "simulator holds it at 0 while it starts): the command watchdog waits for it"
         )
     if supervision.publishers > 1:
         return Level.WARN, (
-            f"{supervision.publishers} publishers on /wrist/tendon_command; only "
+            f"{supervision.publishers} publishers on {supervision.command_topic}; only "
             f"{supervision.source or 'the first to command'} commands"
         )
     return Level.OK, ok_message
