@@ -44,17 +44,23 @@ def emulator():
 
 
 class Driver:
-    """The driver process, the probe's view of it, and helpers to steer it through its lifecycle."""
+    """The driver process, the probe's view of it, and helpers to steer it through its lifecycle; with a
+    ``namespace`` ("/left") the driver runs under ``--ros-args -r __ns:=<namespace>`` and the probe looks
+    there."""
 
-    def __init__(self, launch_node, probe, port, **parameters):
+    def __init__(self, launch_node, probe, port, namespace="", **parameters):
         self.probe = probe
-        self.diagnostics = probe.collect(DiagnosticArray, "/diagnostics")
-        self.motor_state = probe.collect(JointState, "/wrist/motor_state")
-        self.commands = probe.publisher(TendonCommand, "/wrist/tendon_command")
+        self.namespace = namespace
+        self.diagnostics = probe.collect(DiagnosticArray, f"{namespace}/diagnostics")
+        self.motor_state = probe.collect(JointState, f"{namespace}/wrist/motor_state")
+        self.commands = probe.publisher(TendonCommand, f"{namespace}/wrist/tendon_command")
         # These tests send one-off commands and watch the motors get there: a command watchdog of 30 s (the
         # YAML's 0.1 s would hold them after 0.1 s); its own tests (test_driver_watchdog.py) use the YAML's.
         defaults = {"port": port, "reconnect_period": 0.1, "command_watchdog": 30.0}
-        self.process = launch_node("wrist_driver", "driver_node", parameters={**defaults, **parameters})
+        where = {"remappings": {"__ns": namespace}} if namespace else {}
+        self.process = launch_node(
+            "wrist_driver", "driver_node", parameters={**defaults, **parameters}, **where
+        )
         probe.wait_for_node(NODE, timeout=20.0, process=self.process)
 
     def transition(self, transition_id: int) -> bool:
@@ -67,11 +73,13 @@ class Driver:
         deadline = time.monotonic() + 60.0
         while True:
             try:
-                return self.probe.call(ChangeState, f"/{NODE}/change_state", request, timeout=5.0).success
+                return self.probe.call(
+                    ChangeState, f"{self.namespace}/{NODE}/change_state", request, timeout=5.0
+                ).success
             except AssertionError:
                 if not self.process.alive or time.monotonic() > deadline:
                     raise
-                if lifecycle_state(self.probe) == REACHES.get(transition_id):
+                if lifecycle_state(self.probe, self.namespace) == REACHES.get(transition_id):
                     return True
 
     def activate(self) -> None:
@@ -308,7 +316,7 @@ def test_zero_is_refused_with_the_reason_while_unconfigured(driver):
 # -- robustness: invalid lifecycle requests, a lost device, shutdown, start-up logs, sim time ------------
 
 
-def lifecycle_state(probe) -> str:
+def lifecycle_state(probe, namespace: str = "") -> str:
     """The driver's lifecycle state, asked again should the question or the answer be lost (see
     Driver.transition; asking is harmless)."""
     from lifecycle_msgs.srv import GetState
@@ -316,7 +324,7 @@ def lifecycle_state(probe) -> str:
     for attempt in range(4):
         try:
             return probe.call(
-                GetState, f"/{NODE}/get_state", GetState.Request(), timeout=5.0
+                GetState, f"{namespace}/{NODE}/get_state", GetState.Request(), timeout=5.0
             ).current_state.label
         except AssertionError:
             if attempt == 3:

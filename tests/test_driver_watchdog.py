@@ -4,7 +4,9 @@ Before, a dead controller was invisible in the driver's diagnostics and its last
 accepted command for command_watchdog (0.1 s, the YAML's) while active makes the driver hold the motors where
 they are, count it and report WARN "no command for X s (holding)" until commands resume. It runs on the
 node's clock, the one the commands are stamped on: under sim time a /clock that stands still (the simulated
-rig paused in lockstep) trips nothing, and the watchdog trips once sim time has run on without commands.
+rig paused) trips nothing, and the watchdog trips once sim time has run on without commands. The still
+clock itself is an ERROR on /diagnostics (issue 13: a dead /clock shows within 1 s; a paused one looks the
+same to the driver), gone once sim time runs again.
 """
 
 from __future__ import annotations
@@ -115,15 +117,17 @@ def test_a_paused_sim_clock_trips_nothing_and_sim_time_without_commands_does(lau
             return False
 
         wait_until(arrived, 10.0, "the command at the device", interval=0.02)
-    # The sim pauses: neither /clock nor commands, for over a second of wall time as the driver measures it.
+    # The sim pauses: neither /clock nor commands, for over half a second of wall time as the driver measures it.
     received = emulator.targets_received
     status = wait_until(
-        lambda: (s := driver.status()) is not None and "sim time has not advanced" in s.message and s,
+        lambda: (s := driver.status()) is not None and s.message.startswith("no /clock for ") and s,
         20.0,
         "the still sim clock reported",
     )
-    assert status.level == DiagnosticStatus.WARN
-    assert float(driver.value("node_clock_stalled_s")) >= 1.0  # reported from 1 s on (4 decimals)
+    assert status.level == DiagnosticStatus.ERROR and "is the simulator running?" in status.message
+    assert "1 publisher on /clock" in status.message  # the test's publisher is there, only silent
+    assert float(driver.value("node_clock_stalled_s")) > 0.5  # an ERROR from 0.5 s on (4 decimals)
+    assert driver.value("node_clock_stale") == "true"
     assert driver.value("command_watchdog_holds") == "0"  # a paused sim is not a dead controller
     assert emulator.targets_received == received  # no hold was sent
 
@@ -138,3 +142,12 @@ def test_a_paused_sim_clock_trips_nothing_and_sim_time_without_commands_does(lau
     wait_until(lambda: emulator.targets_received == received + 1, 10.0, "the hold's SET_MOTION at the device")
     silence = float(driver.process.log().split("no command for ")[1].split(" s")[0])
     assert silence >= 0.1  # of sim time (printed to the ms), though seconds of wall time had passed before
+
+    # Sim time running (on) ends the ERROR: what is left is the hold's WARN.
+    def running_and_no_error():
+        clock.advance(0.02)
+        return (s := driver.status()) is not None and s.level != DiagnosticStatus.ERROR and s
+
+    status = wait_until(running_and_no_error, 10.0, "the ERROR gone with sim time running", interval=0.05)
+    assert status.level == DiagnosticStatus.WARN and "(holding)" in status.message
+    assert {kv.key: kv.value for kv in status.values}["node_clock_stale"] == "false"

@@ -1,12 +1,15 @@
 """ROS 2 lifecycle shell of the stepper driver: tendon commands in, step targets out over the serial link.
 
+Names are relative (issue 12): ``--ros-args -r __ns:=/left`` moves the whole driver, and in the root
+namespace they resolve to the names below.
 Subscribes  /wrist/tendon_command (wrist_interfaces/TendonCommand): lengths and tensions become step targets,
             their rates (length_rates, tension_rates; empty = zero) the targets' velocities (SET_MOTION),
             within the command envelope (tension, length, travel: wrist_driver.commands; rate:
             wrist_driver.supervision), from one publisher at a time (told apart by their gids:
             wrist_driver.publisher_gid), and held where they are when they stop (the command watchdog).
 Publishes   /wrist/motor_state (sensor_msgs/JointState of motor_1..4: shaft angle rad, rad/s; while active),
-            /diagnostics (diagnostic_msgs/DiagnosticArray, in every lifecycle state).
+            /diagnostics (diagnostic_msgs/DiagnosticArray, in every lifecycle state; ERROR within 1 s of a
+            dead peer: sim time that stopped, or the commanding node gone from the graph).
 Lifecycle   configure: open the port and handshake (coping with the Mega's reset on open), send the limits;
             activate: enable the motors; deactivate: stop and disable them; cleanup: close the port.
             Transitions through /wrist_driver/change_state (lifecycle_msgs/srv/ChangeState), or by itself at
@@ -23,7 +26,10 @@ vanishes; the executor only reads its state, so /diagnostics keeps its rate whil
 watchdog, the rate limit and the release of the commanding source run on the node's clock, the one the
 commands are stamped on: sim time under the simulated rig, whose lockstep may hold /clock still (then no
 command is due and nothing trips; a wall-clock watchdog would trip whenever the sim pauses). Refusals are
-counted by category in /diagnostics.
+counted by category in /diagnostics. Whether the peers are alive is watched on the steady clock, 20 times a
+second (wrist_driver.peers): the node clock under use_sim_time (a /clock that stopped: the simulator died or
+paused) and the commanding node (its publisher gone from the graph); /diagnostics is published at once when
+either becomes an ERROR, whatever diagnostics_period is.
 On SIGINT or SIGTERM (the context shut down, maybe under a callback) the node disables the motors, closes the
 port and exits 0.
 """
@@ -58,18 +64,30 @@ from wrist_driver.connection import (
 from wrist_driver.diagnostics import (
     SECOND_SOURCE_WINDOW,
     CommandCounters,
+    Level,
+    Report,
     RetryLog,
     Supervision,
+    clock_stopped,
     driver_report,
 )
 from wrist_driver.mapping import MOTOR_NAMES, MotorMapping
+from wrist_driver.peers import ClockWatch, CommanderWatch
 from wrist_driver.publisher_gid import PublisherAwareExecutor, gid_text, mark, taker
 from wrist_driver.stepper import MOTION_LEAD_MS
 from wrist_driver.supervision import CommandWatchdog, RateLimiter, SourceArbiter
 from wrist_interfaces.msg import TendonCommand
 
 NODE_NAME = "wrist_driver"
-COMMAND_TOPIC = "/wrist/tendon_command"
+# Relative: they resolve under the node's namespace (and remappings). The node's graph queries use the
+# resolved names (its endpoints' topic_name).
+COMMAND_TOPIC = "wrist/tendon_command"
+MOTOR_STATE_TOPIC = "wrist/motor_state"
+DIAGNOSTICS_TOPIC = "diagnostics"
+ZERO_SERVICE = "~/zero"
+CLOCK_TOPIC = "/clock"  # absolute, as rclpy's TimeSource subscribes to it
+PEER_WATCH_PERIOD = 0.05  # s (steady) between two looks at the node clock and the commanding node
+ONLY_PUBLISHER = "the only publisher"  # the source of a command without a publisher gid (one publisher)
 AUTOSTART_LOG_INTERVAL = 10.0  # s between two log lines about autostart's failing configure attempts
 # What publishing or answering raises once the context has been shut down under a callback (SIGINT, SIGTERM).
 SHUTDOWN_ERRORS = (_rclpy.RCLError, InvalidHandle)
@@ -227,7 +245,9 @@ class DriverNode(LifecycleNode):
         self._last_command_wall: float | None = None  # steady time of the last accepted command
         self._second_source: tuple[str, float] | None = None  # (name, steady time) of the last refused
         self._publisher_names: dict[str, str] = {}  # gid text -> "/namespace/node"
-        self._clock_seen: tuple[int, float] | None = None  # (node clock ns, steady time it was first seen)
+        self.clock_watch = ClockWatch()  # is sim time moving (steady clock)?
+        self.commander = CommanderWatch()  # who commanded last, and is it still in the graph?
+        self._peer_faults = (False, False)  # (clock stopped, commander gone) at the last look
         self._io_thread: threading.Thread | None = None
         self._io_stop = threading.Event()
         self._published_status_time: float | None = None
@@ -241,15 +261,19 @@ class DriverNode(LifecycleNode):
         self._service_change_state.callback = self._on_change_state
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.motor_state_pub = self.create_lifecycle_publisher(JointState, "/wrist/motor_state", 10)
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.motor_state_pub = self.create_lifecycle_publisher(JointState, MOTOR_STATE_TOPIC, 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.command_subscription = self.create_subscription(
             TendonCommand, COMMAND_TOPIC, self._on_command, 10
         )
+        # The resolved name (namespace, remapping): what the graph is asked about, and what logs name.
+        self.command_topic = self.command_subscription.topic_name
         mark(self.command_subscription)  # PublisherAwareExecutor hands the callback each publisher's gid
-        self.create_service(Trigger, "~/zero", self._on_zero)
+        zero = self.create_service(Trigger, ZERO_SERVICE, self._on_zero)
         # /diagnostics on the steady clock: it must go on when a simulated /clock stops (or never starts).
         self.create_timer(self._values["diagnostics_period"], self._publish_diagnostics, clock=steady)
+        # The peers on the steady clock too: a stopped /clock stops the node clock with it.
+        self.create_timer(PEER_WATCH_PERIOD, self._watch_peers, clock=steady)
         self.create_timer(self._values["status_period"], self._publish_motor_state)
         if self._values["autostart"]:
             # Retried on the wall clock until the device answers: under the simulated rig the port appears
@@ -262,12 +286,15 @@ class DriverNode(LifecycleNode):
                 "answers), then activating"
             )
         else:
+            name = self.get_fully_qualified_name()
             waits_for = (
                 "unconfigured, waiting for a lifecycle transition: configure, then activate "
-                f"(ros2 lifecycle set /{NODE_NAME} configure, or /{NODE_NAME}/change_state)"
+                f"(ros2 lifecycle set {name} configure, or {name}/change_state)"
             )
         self.get_logger().info(
-            f"stepper driver for {self._values['port']} at {self._values['baud_rate']} Bd; {waits_for}"
+            f"stepper driver for {self._values['port']} at {self._values['baud_rate']} Bd: commands on "
+            f"{self.command_topic}, motor state on {self.motor_state_pub.topic_name}, diagnostics on "
+            f"{self.diagnostics_pub.topic_name}, zero at {zero.service_name}; {waits_for}"
         )
 
     # -- lifecycle ------------------------------------------------------------------------------
@@ -404,10 +431,11 @@ class DriverNode(LifecycleNode):
             )
 
     def _restart_supervision(self) -> None:
-        """A new stream of commands: no source, no watchdog armed, no rate reference."""
+        """A new stream of commands: no source, no watchdog armed, no rate reference, no commander to miss."""
         self.arbiter.release()
         self.watchdog.disarm()
         self.rate_limiter.reset()
+        self.commander.forget()
 
     def _close(self) -> None:
         if self._watchdog_timer is not None:
@@ -460,7 +488,7 @@ class DriverNode(LifecycleNode):
         """One TendonCommand, with its message info (``publisher_gid`` from PublisherAwareExecutor)."""
         self.commands.received += 1
         if self.lifecycle_state != "active" or self.connection is None:
-            self._refuse("inactive", f"{COMMAND_TOPIC} refused: driver is {self.lifecycle_state}")
+            self._refuse("inactive", f"{self.command_topic} refused: driver is {self.lifecycle_state}")
             return
         now_ns = self.get_clock().now().nanoseconds
         source = self._source_of(info)
@@ -495,15 +523,15 @@ class DriverNode(LifecycleNode):
         )
         if not decision.accepted:
             self._refuse(
-                decision.category, f"{COMMAND_TOPIC} refused ({decision.category}): {decision.reason}"
+                decision.category, f"{self.command_topic} refused ({decision.category}): {decision.reason}"
             )
             return
         snapshot = self.connection.snapshot()
         if snapshot.state != ConnectionState.CONNECTED:
-            self._refuse("disconnected", f"{COMMAND_TOPIC} refused: device disconnected, reconnecting")
+            self._refuse("disconnected", f"{self.command_topic} refused: device disconnected, reconnecting")
             return
         if not snapshot.positions_known:
-            self._refuse("positions_unknown", f"{COMMAND_TOPIC} refused: {snapshot.positions_problem}")
+            self._refuse("positions_unknown", f"{self.command_topic} refused: {snapshot.positions_problem}")
             return
         limit = self.rate_limiter.limit(decision.angles, stamp_ns * 1e-9)
         targets = decision.targets
@@ -514,13 +542,14 @@ class DriverNode(LifecycleNode):
         self.commands.fastest = max(self.commands.fastest, limit.speed)
         resumed = self.watchdog.fed(now_ns * 1e-9)
         self._last_command_wall = time.monotonic()
+        self.commander.commanded(source, source != ONLY_PUBLISHER, self._last_command_wall)
         if resumed is not None:
             self.get_logger().info(f"commands resumed after {resumed:.3f} s without one: the hold ends")
         if limit.limited:
             self.commands.rate_limited += 1
             names = ", ".join(self.mapping.names[i] for i in limit.limited)
             self.get_logger().warning(
-                f"{COMMAND_TOPIC}: {names} asked to move at {limit.speed:.2f} rad/s from the previous command, "
+                f"{self.command_topic}: {names} asked to move at {limit.speed:.2f} rad/s from the previous command, "
                 f"beyond {self.rate_limiter.max_speed:g} rad/s (command_speed_factor x max_speed): moved only "
                 "as far as that allows (counted as rate_limited)",
                 throttle_duration_sec=1.0,
@@ -528,7 +557,7 @@ class DriverNode(LifecycleNode):
         if decision.limited:
             self.commands.feedforward_limited += 1
             self.get_logger().warning(
-                f"{COMMAND_TOPIC}: the velocity of {', '.join(decision.limited)} exceeds max_speed "
+                f"{self.command_topic}: the velocity of {', '.join(decision.limited)} exceeds max_speed "
                 f"{self.mapping.max_speed} rad/s; limited to it (counted as feedforward_limited)",
                 throttle_duration_sec=1.0,
             )
@@ -538,21 +567,21 @@ class DriverNode(LifecycleNode):
         gid = (info or {}).get("publisher_gid")
         if gid is not None:
             return gid_text(gid)
-        return "the only publisher" if self.command_subscription.get_publisher_count() <= 1 else None
+        return ONLY_PUBLISHER if self.command_subscription.get_publisher_count() <= 1 else None
 
     def _publisher_name(self, source: str | None) -> str:
         """A source as people know it: the node that owns the publisher, and its gid."""
         if source is None:
             return "nobody"
         if source not in self._publisher_names:
-            for endpoint in self.get_publishers_info_by_topic(COMMAND_TOPIC):
+            for endpoint in self.get_publishers_info_by_topic(self.command_topic):
                 node = f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name}"
                 self._publisher_names[gid_text(endpoint.endpoint_gid)] = node
         node = self._publisher_names.get(source)
         return f"{node} (publisher gid {source})" if node else f"publisher gid {source}"
 
     def _refuse_second_source(self, name: str, why: str) -> None:
-        reason = f"{COMMAND_TOPIC} from {name} refused: {why}"
+        reason = f"{self.command_topic} from {name} refused: {why}"
         self.commands.refused["second_source"] += 1
         self.commands.last_refusal = reason
         self._second_source = (name, time.monotonic())
@@ -617,7 +646,47 @@ class DriverNode(LifecycleNode):
         message.velocity = [float(a) for a in self.mapping.shaft_angles(status.velocities)]
         self._publish(self.motor_state_pub, message)
 
-    def _publish_diagnostics(self) -> None:
+    def _watch_peers(self) -> None:
+        """On the steady clock: has sim time stopped, has the commanding node gone? Report it at once."""
+        wall = time.monotonic()
+        self._observe_clock(wall)
+        faults = (
+            clock_stopped(self.clock_watch.stalled_for(wall), self.clock_watch.started),
+            self._commander_gone(wall),
+        )
+        previous, self._peer_faults = self._peer_faults, faults
+        if faults == previous:
+            return
+        if any(now and not before for now, before in zip(faults, previous, strict=True)):
+            # Not at the next period: a dead peer shows within 1 s whatever diagnostics_period is.
+            report = self._publish_diagnostics()
+            if report.level == Level.ERROR:
+                self.get_logger().error(f"/diagnostics ERROR: {report.message}")
+        if previous[0] and not faults[0]:
+            self.get_logger().info("sim time runs again")
+        if previous[1] and not faults[1]:
+            self.get_logger().info(
+                f"commanded again, by {self._publisher_name(self.commander.source)}"
+                if self.commander.source
+                else "no commander to miss any more"
+            )
+
+    def _observe_clock(self, wall: float) -> None:
+        if self.get_clock().ros_time_is_active:
+            self.clock_watch.observe(self.get_clock().now().nanoseconds, wall)
+        else:
+            self.clock_watch.reset()  # on system time: it runs by itself
+
+    def _commander_gone(self, wall: float) -> bool:
+        if self.lifecycle_state != "active":
+            return False
+        return self.commander.gone(
+            self.command_subscription.get_publisher_count(),
+            lambda: [gid_text(e.endpoint_gid) for e in self.get_publishers_info_by_topic(self.command_topic)],
+            wall,
+        )
+
+    def _publish_diagnostics(self) -> Report:
         snapshot = self.connection.snapshot() if self.connection is not None else None
         wall = time.monotonic()
         report = driver_report(
@@ -640,15 +709,13 @@ class DriverNode(LifecycleNode):
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._publish(self.diagnostics_pub, array)
+        return report
 
     def _supervision(self, wall: float) -> Supervision:
         """The command supervision's state for /diagnostics; ``wall`` is the steady time now."""
         now_ns = self.get_clock().now().nanoseconds
-        stalled = None
-        if self.get_clock().ros_time_is_active:  # on sim time: does it move?
-            if self._clock_seen is None or self._clock_seen[0] != now_ns:
-                self._clock_seen = (now_ns, wall)
-            stalled = wall - self._clock_seen[1]
+        self._observe_clock(wall)
+        on_sim_time = self.clock_watch.clock_ns is not None
         second = self._second_source
         if second is not None and wall - second[1] > SECOND_SOURCE_WINDOW:
             second = self._second_source = None
@@ -659,7 +726,7 @@ class DriverNode(LifecycleNode):
         return Supervision(
             envelope=f"{self.envelope.describe()}; spool speed {self.rate_limiter.max_speed:g} rad/s between commands",
             source=self._publisher_name(self.arbiter.active) if self.arbiter.active else "",
-            # Who commands the driver: publishers matched to /wrist/tendon_command (wrist_sim waits for one).
+            # Who commands the driver: publishers matched to its command topic (wrist_sim waits for one).
             publishers=self.command_subscription.get_publisher_count(),
             sources_seen=len(self.arbiter.seen),
             identity=identity,
@@ -669,7 +736,12 @@ class DriverNode(LifecycleNode):
             holds=self.watchdog.holds,
             last_command_age=self.watchdog.silence(now_ns * 1e-9),
             last_command_wall_age=None if self._last_command_wall is None else wall - self._last_command_wall,
-            clock_stalled_for=stalled,
+            clock_stalled_for=self.clock_watch.stalled_for(wall),
+            clock_time=now_ns * 1e-9 if on_sim_time else None,
+            clock_publishers=self.count_publishers(CLOCK_TOPIC) if on_sim_time else None,
+            command_topic=self.command_topic,
+            commander=self._publisher_name(self.commander.source) if self.commander.source else "",
+            commander_gone=self._commander_gone(wall),
         )
 
     def _publish(self, publisher, message) -> None:
