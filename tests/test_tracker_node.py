@@ -1,9 +1,11 @@
-"""Topic-level tests of aruco_tracker's tracker_node: rendered camera images in, wrist joint states out."""
+"""Topic-level tests of aruco_tracker's tracker_node: rendered camera images in (raw or image_transport's
+compressed), wrist joint states out, every name relative to the node's namespace."""
 
 from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 import pytest
 from harness import wait_until
@@ -11,7 +13,7 @@ from harness import wait_until
 rclpy = pytest.importorskip("rclpy")
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
-from sensor_msgs.msg import CameraInfo, Image, JointState  # noqa: E402
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState  # noqa: E402
 
 from aruco_tracker.camera_info import camera_info_fields  # noqa: E402
 from aruco_tracker.image_conversion import array_to_image  # noqa: E402
@@ -48,21 +50,48 @@ def image_message(pixels: np.ndarray, encoding: str, stamp_ns: int, row_padding:
     return message
 
 
-class Camera:
-    """The probe's camera: publishes camera_info and images on the tracker's inputs (sensor-data QoS)."""
+def compressed_message(pixels: np.ndarray, codec: str, stamp_ns: int, quality: int = 95) -> CompressedImage:
+    """What compressed_image_transport publishes for ``pixels`` (mono8 or bgr8) with ``codec``, "png" or
+    "jpeg" (at ``quality``), formats included ("mono8; png compressed ", "bgr8; jpeg compressed bgr8")."""
+    encoding = "mono8" if pixels.ndim == 2 else "bgr8"
+    params = [cv2.IMWRITE_JPEG_QUALITY, quality] if codec == "jpeg" else []
+    ok, data = cv2.imencode(".jpg" if codec == "jpeg" else ".png", pixels, params)
+    assert ok
+    stored = "" if codec == "png" and encoding == "mono8" else encoding  # its mono PNGs name none
+    message = CompressedImage(format=f"{encoding}; {codec} compressed {stored}", data=data.tobytes())
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    message.header.frame_id = "camera_optical_frame"
+    return message
 
-    def __init__(self, probe, renderer):
+
+class Camera:
+    """The probe's camera: publishes camera_info and images on the tracker's inputs (sensor-data QoS).
+
+    ``transports``: raw (``<namespace>/camera/image_raw``) and/or compressed (``.../image_raw/compressed``);
+    ``trackers``: how many trackers read its camera_info.
+    """
+
+    def __init__(self, probe, renderer, namespace: str = "", transports=("raw",), trackers: int = 1):
         self.renderer = renderer
-        self.info_pub = probe.publisher(CameraInfo, "/camera/camera_info", qos_profile_sensor_data)
-        self.image_pub = probe.publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
-        probe.wait_for_subscribers(self.image_pub, timeout=20.0)
-        probe.wait_for_subscribers(self.info_pub, timeout=20.0)
+        self.info_pub = probe.publisher(
+            CameraInfo, f"{namespace}/camera/camera_info", qos_profile_sensor_data
+        )
+        self.image_pubs = {}
+        for transport in transports:
+            msg_type, suffix = {"raw": (Image, ""), "compressed": (CompressedImage, "/compressed")}[transport]
+            self.image_pubs[msg_type] = probe.publisher(
+                msg_type, f"{namespace}/camera/image_raw{suffix}", qos_profile_sensor_data
+            )
+            probe.wait_for_subscribers(self.image_pubs[msg_type], timeout=20.0)
+        probe.wait_for_subscribers(self.info_pub, count=trackers, timeout=20.0)
         self.stamp_ns = 1_000_000_000
         self.info = camera_info(renderer)
 
-    def publish(self, image: Image) -> None:
+    def publish(self, *images) -> None:
+        """camera_info, then each image (an Image or a CompressedImage) on its transport's topic."""
         self.info_pub.publish(self.info)
-        self.image_pub.publish(image)
+        for image in images:
+            self.image_pubs[type(image)].publish(image)
 
     def next_stamp(self) -> int:
         self.stamp_ns += 33_333_333
@@ -401,3 +430,268 @@ def test_a_rejected_fit_gives_no_joint_state_but_its_markers_and_a_named_warning
 
 def _stamp_ns(message) -> int:
     return message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+
+
+# -- image_transport: compressed ------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def compressed_tracker(launch_node, ros_node, renderer):
+    node = launch_node("aruco_tracker", "tracker_node", parameters={"image_transport": "compressed"})
+    return node, Camera(ros_node, renderer, transports=("compressed",))
+
+
+def _stamps(collector) -> set[int]:
+    return {_stamp_ns(message) for message in collector.snapshot()}
+
+
+def _track_in_lockstep(camera: Camera, pixels: np.ndarray, codec: str, joint_states: dict, frames: int):
+    """Publish ``frames`` frames of ``pixels``, each raw and compressed with ``codec`` under one stamp, the
+    next only once every tracker's joint state (``joint_states``: name -> collector) carries the stamp. A
+    frame is republished until then: a tracker that has it drops the repeat (same stamp: a duplicate frame),
+    one that missed it (best-effort QoS, or no camera_info yet) takes it, so every tracker's filter sees the
+    same frames in the same order. Returns {name: {stamp: (flexion, deviation)}}."""
+    for _ in range(frames):
+        stamp = camera.next_stamp()
+        raw = image_message(pixels, "mono8", stamp)
+        compressed = compressed_message(pixels, codec, stamp)
+        wait_until(
+            lambda raw=raw, compressed=compressed, stamp=stamp: (
+                camera.publish(raw, compressed)
+                or all(stamp in _stamps(collector) for collector in joint_states.values())
+            ),
+            20.0,
+            f"every tracker's joint state stamped {stamp}",
+            interval=0.1,
+        )
+    return {
+        name: {_stamp_ns(message): tuple(message.position) for message in collector.snapshot()}
+        for name, collector in joint_states.items()
+    }
+
+
+def _raw_and_compressed_trackers(launch_node, ros_node, renderer):
+    """Two trackers on one camera: ``compressed`` (image_transport:=compressed, the default names) and
+    ``raw``, the reference, under another node name with its joint states moved to /raw/wrist/joint_states."""
+    compressed = launch_node("aruco_tracker", "tracker_node", parameters={"image_transport": "compressed"})
+    raw = launch_node(
+        "aruco_tracker",
+        "tracker_node",
+        name="raw_tracker",
+        remappings={"wrist/joint_states": "/raw/wrist/joint_states"},
+    )
+    joint_states = {
+        "compressed": ros_node.collect(JointState, "/wrist/joint_states"),
+        "raw": ros_node.collect(JointState, "/raw/wrist/joint_states"),
+    }
+    camera = Camera(ros_node, renderer, transports=("raw", "compressed"), trackers=2)
+    return (compressed, raw), camera, joint_states
+
+
+def test_png_compressed_images_are_tracked_exactly_like_raw_ones(launch_node, ros_node, renderer):
+    """PNG is lossless: the compressed tracker decodes the very pixels of the raw one and, frame for frame
+    (12 frames: a full search and tracked frames), publishes the same angles with the same stamps."""
+    nodes, camera, joint_states = _raw_and_compressed_trackers(launch_node, ros_node, renderer)
+    pixels = renderer.render(FLEXION, DEVIATION)
+    angles = _track_in_lockstep(camera, pixels, "png", joint_states, frames=12)
+    assert angles["compressed"].keys() == angles["raw"].keys() and len(angles["raw"]) == 12
+    for stamp, raw in angles["raw"].items():
+        assert angles["compressed"][stamp] == pytest.approx(raw, abs=1e-9)
+    assert angles["raw"][max(angles["raw"])] == pytest.approx((FLEXION, DEVIATION), abs=math.radians(0.5))
+    assert all(node.alive for node in nodes)
+    assert "/camera/image_raw/compressed (compressed transport, CompressedImage)" in nodes[0].log()
+    assert "/camera/image_raw (raw transport, Image)" in nodes[1].log()
+
+
+def test_jpeg_compressed_images_are_tracked_within_a_tenth_of_a_degree_of_raw_ones(
+    launch_node, ros_node, renderer
+):
+    """JPEG at quality 95 (compressed_image_transport's default, OpenCV's too) moves the marker edges a
+    little. Measured with the node's settings, the same frames raw and as JPEG: at most
+    0.015 deg here (this pose, 12 frames), 0.027 deg over 5 poses from -45 to +45 deg x 30 frames; that is
+    about what one raw image gives between a full search and a tracked frame (0.028 deg). Bound: 0.1 deg
+    per frame, a fifth of the tracker's 0.5 deg accuracy checks above, several times the measured worst."""
+    nodes, camera, joint_states = _raw_and_compressed_trackers(launch_node, ros_node, renderer)
+    pixels = renderer.render(FLEXION, DEVIATION)
+    angles = _track_in_lockstep(camera, pixels, "jpeg", joint_states, frames=12)
+    assert angles["compressed"].keys() == angles["raw"].keys()
+    for stamp, raw in angles["raw"].items():
+        assert angles["compressed"][stamp] == pytest.approx(raw, abs=math.radians(0.1))
+    assert all(node.alive for node in nodes)
+
+
+def test_corrupt_compressed_images_are_refused_and_the_node_keeps_tracking(
+    compressed_tracker, ros_node, renderer
+):
+    """A truncated PNG, then PNG bytes said to be JPEG: each refused, counted and named on /diagnostics
+    (refused_images, as a bad raw Image is); the next good image is tracked."""
+    node, camera = compressed_tracker
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    joint_states = ros_node.collect(JointState, "/wrist/joint_states")
+    pixels = renderer.render(FLEXION, DEVIATION)
+    truncated = compressed_message(pixels, "png", camera.next_stamp())
+    truncated.data = bytes(truncated.data)[: len(truncated.data) // 2]
+    mislabelled = compressed_message(pixels, "png", camera.next_stamp())
+    mislabelled.format = "mono8; jpeg compressed mono8"
+
+    for count, bad, reason in (
+        (1, truncated, "did not decode as PNG: truncated or corrupt"),
+        (2, mislabelled, "names JPEG but the data is a PNG stream"),
+    ):
+
+        def refused(count=count, reason=reason):
+            values = diagnostic_values(diagnostics)
+            if values and int(values.get("refused_images", "0")) >= count:
+                return values if reason in values["last_refused_images"] else None
+            return None
+
+        values = publish_until(
+            camera, lambda bad=bad: bad, refused, f"a refused image ({reason}) on /diagnostics"
+        )
+        assert values["last_refused_images"].startswith("/camera/image_raw/compressed refused: ")
+    assert values["image_topic"] == "/camera/image_raw/compressed"
+    assert values["tracked"] == "0" and joint_states.snapshot() == []
+    assert node.alive
+
+    publish_until(
+        camera,
+        lambda: compressed_message(pixels, "png", camera.next_stamp()),
+        lambda: bool(joint_states.snapshot()),
+        "joint states after the corrupt compressed images",
+    )
+    assert joint_states.snapshot()[-1].position[0] == pytest.approx(FLEXION, abs=math.radians(0.5))
+
+
+def test_a_duplicate_compressed_frame_is_processed_once(compressed_tracker, ros_node, renderer):
+    """The same stamp again is a duplicate whatever the transport: one joint state, counted on /diagnostics."""
+    _, camera = compressed_tracker
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    joint_states = ros_node.collect(JointState, "/wrist/joint_states")
+    frame = compressed_message(renderer.render(FLEXION, DEVIATION), "jpeg", camera.next_stamp())
+
+    def duplicates():
+        values = diagnostic_values(diagnostics)
+        return values if values and int(values.get("duplicate_frames", "0")) >= 2 else None
+
+    publish_until(camera, lambda: frame, duplicates, "2 duplicate frames in /diagnostics")
+    assert [_stamp_ns(message) for message in joint_states.snapshot()] == [_stamp_ns(frame)]
+
+
+def test_image_transport_is_read_only_and_checked_at_start(compressed_tracker, launch_node, ros_node):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    request = SetParameters.Request()
+    request.parameters = [
+        Parameter(
+            name="image_transport",
+            value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="raw"),
+        )
+    ]
+    response = ros_node.call(SetParameters, "/aruco_tracker/set_parameters", request, timeout=20.0)
+    assert not response.results[0].successful
+    assert "read-only" in response.results[0].reason
+
+    bad = launch_node(
+        "aruco_tracker", "tracker_node", name="theora_tracker", parameters={"image_transport": "theora"}
+    )
+    wait_until(lambda: not bad.alive, 30.0, "the tracker with image_transport theora to stop")
+    assert bad.popen.returncode == 2
+    assert "image_transport 'theora' is not supported; expected one of raw, compressed" in bad.log()
+
+
+def test_a_remapped_image_topic_takes_its_compressed_sibling_along(launch_node, ros_node, renderer):
+    """As image_transport names it: the base topic resolved (here remapped to /usb_cam/image_raw) plus
+    /compressed."""
+    node = launch_node(
+        "aruco_tracker",
+        "tracker_node",
+        parameters={"image_transport": "compressed"},
+        remappings={"camera/image_raw": "/usb_cam/image_raw"},
+    )
+    joint_states = ros_node.collect(JointState, "/wrist/joint_states")
+    info_pub = ros_node.publisher(CameraInfo, "/camera/camera_info", qos_profile_sensor_data)
+    image_pub = ros_node.publisher(CompressedImage, "/usb_cam/image_raw/compressed", qos_profile_sensor_data)
+    ros_node.wait_for_subscribers(image_pub, timeout=20.0)
+    info, stamp = camera_info(renderer), [1_000_000_000]
+    pixels = renderer.render(FLEXION, DEVIATION)
+
+    def step():
+        stamp[0] += 33_333_333
+        info_pub.publish(info)
+        image_pub.publish(compressed_message(pixels, "png", stamp[0]))
+        return joint_states.snapshot()
+
+    wait_until(step, 20.0, "joint states from /usb_cam/image_raw/compressed", interval=0.05)
+    assert "/usb_cam/image_raw/compressed (compressed transport" in node.log()
+
+
+# -- names ---------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("transport", "image_topic", "msg_type"),
+    [
+        ("raw", "/left/camera/image_raw", "Image"),
+        ("compressed", "/left/camera/image_raw/compressed", "CompressedImage"),
+    ],
+)
+def test_a_namespace_moves_every_topic_of_the_tracker(
+    launch_node, ros_node, renderer, transport, image_topic, msg_type
+):
+    """Every name is relative: under __ns:=/left the tracker reads /left/camera/image_raw (or its
+    /compressed sibling) and /left/camera/camera_info, publishes /left/wrist/joint_states, /left/aruco/markers
+    and /left/diagnostics, nothing at the root, and its start line says where it waits for images."""
+    node = launch_node(
+        "aruco_tracker",
+        "tracker_node",
+        parameters={"image_transport": transport},
+        remappings={"__ns": "/left"},
+    )
+    joint_states = ros_node.collect(JointState, "/left/wrist/joint_states")
+    markers = ros_node.collect(ArucoMarkers, "/left/aruco/markers")
+    diagnostics = ros_node.collect(DiagnosticArray, "/left/diagnostics")
+    root_joint_states = ros_node.collect(JointState, "/wrist/joint_states")
+    camera = Camera(ros_node, renderer, namespace="/left", transports=(transport,))
+    pixels = renderer.render(FLEXION, DEVIATION)
+
+    def make_image():
+        if transport == "compressed":
+            return compressed_message(pixels, "png", camera.next_stamp())
+        return image_message(pixels, "mono8", camera.next_stamp())
+
+    publish_until(
+        camera,
+        make_image,
+        lambda: joint_states.snapshot() and markers.snapshot(),
+        "joint states and markers under /left",
+    )
+    assert joint_states.snapshot()[-1].position[0] == pytest.approx(FLEXION, abs=math.radians(0.5))
+    values = diagnostic_values(diagnostics) or wait_until(
+        lambda: diagnostic_values(diagnostics), 10.0, "/left/diagnostics"
+    )
+    assert values["image_topic"] == image_topic
+    graph = ros_node.node
+    for topic in (image_topic, "/left/camera/camera_info"):
+        found = [(s.node_namespace, s.node_name) for s in graph.get_subscriptions_info_by_topic(topic)]
+        assert found == [("/left", "aruco_tracker")], f"{topic}: {found}"
+    for topic in (
+        "/left/wrist/joint_states",
+        "/left/aruco/markers",
+        "/left/aruco/debug_image",
+        "/left/diagnostics",
+    ):
+        found = [(p.node_namespace, p.node_name) for p in graph.get_publishers_info_by_topic(topic)]
+        assert found == [("/left", "aruco_tracker")], f"{topic}: {found}"
+    tracker_topics = {
+        name
+        for name, _ in graph.get_publisher_names_and_types_by_node("aruco_tracker", "/left")
+        + graph.get_subscriber_names_and_types_by_node("aruco_tracker", "/left")
+    }
+    assert all(name.startswith("/left/") for name in tracker_topics - {"/rosout", "/parameter_events"}), (
+        sorted(tracker_topics)
+    )
+    assert root_joint_states.snapshot() == []
+    start_line = f"tracking the wrist's marker bodies in {image_topic} ({transport} transport, {msg_type})"
+    assert start_line in node.log()
+    assert "waiting for /left/camera/camera_info" in node.log()

@@ -1,14 +1,24 @@
 """ROS 2 shell of the wrist tracker: camera images in, marker poses and wrist joint states out.
 
-Subscribes  /camera/image_raw (sensor_msgs/Image), /camera/camera_info (sensor_msgs/CameraInfo),
-sensor-data QoS.
-Publishes   /wrist/joint_states (sensor_msgs/JointState, stamped with the image's stamp; Kalman angles and
-rates),
-            /aruco/markers (wrist_interfaces/ArucoMarkers), /aruco/debug_image (bgr8, only while subscribed),
-            /diagnostics (diagnostic_msgs/DiagnosticArray).
+Every name is relative, so ``__ns`` and remappings place the node as usual (``-r __ns:=/left``: the
+/left/camera/... inputs and /left/wrist/... outputs).
+
+Subscribes  camera/image_raw (sensor_msgs/Image; image_transport:=raw, the default) or its image_transport
+            sibling camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or PNG;
+            image_transport:=compressed), and camera/camera_info (sensor_msgs/CameraInfo); sensor-data QoS.
+            The compressed topic is the raw one's resolved name plus /compressed, as image_transport names it,
+            so a remapping of camera/image_raw moves both.
+Publishes   wrist/joint_states (sensor_msgs/JointState, stamped with the image's stamp; Kalman angles and
+            rates),
+            aruco/markers (wrist_interfaces/ArucoMarkers), aruco/debug_image (bgr8, only while subscribed),
+            diagnostics (diagnostic_msgs/DiagnosticArray).
+
+Both transports are handled alike after decoding: an image that cannot be converted is refused and counted
+(refused_images, named on /diagnostics), and the stamp (duplicate frames, the joint state's stamp) and the
+latency (from the callback's start, decoding included) are the same.
 
 A frame whose fit fails one of the tracker's gates (aruco_tracker.gates: reprojection, range, jump) gives no
-joint state; it is counted by reason (rejected_<reason>) and named on /diagnostics (WARN). /aruco/markers is
+joint state; it is counted by reason (rejected_<reason>) and named on /diagnostics (WARN). aruco/markers is
 still published for it, after the joint state when there is one: the simulated rig's lockstep takes it, with
 the image's stamp, as the frame's acknowledgement. A camera_info whose intrinsics do not fit its own size is
 refused (and the last model dropped); images of another size than the camera_info are not tracked
@@ -31,19 +41,28 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import CameraInfo, Image, JointState
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
 
 from aruco_tracker.camera_info import CameraInfoError, CameraMismatchError, camera_model_from_info
 from aruco_tracker.detection import CORNER_REFINEMENT, DetectorSettings
 from aruco_tracker.gates import REASONS, GateSettings
 from aruco_tracker.geometry import log_so3, quaternion_from_rotation
-from aruco_tracker.image_conversion import ImageFormatError, image_to_array, to_gray
+from aruco_tracker.image_conversion import (
+    ImageFormatError,
+    compressed_to_array,
+    decoded_encoding,
+    image_to_array,
+    to_gray,
+)
 from aruco_tracker.layout import LayoutError, default_layout_path, load_layout
 from aruco_tracker.tracker import FilterSettings, WristTracker
 from wrist_interfaces.msg import ArucoMarkers
 
 JOINT_NAMES = ["wrist_flexion", "wrist_deviation"]
 NODE_NAME = "aruco_tracker"
+#: image_transport's transports the node can subscribe with (the parameter's name and values are
+#: image_transport's own: raw is camera/image_raw, compressed its camera/image_raw/compressed sibling)
+IMAGE_TRANSPORTS = ("raw", "compressed")
 
 
 def _installed_defaults() -> dict:
@@ -53,8 +72,12 @@ def _installed_defaults() -> dict:
         return yaml.safe_load(stream)[NODE_NAME]["ros__parameters"]
 
 
-def _descriptor(description: str, floating=None, integer=None) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(description=description)
+def _descriptor(
+    description: str, floating=None, integer=None, read_only: bool = False, constraints: str = ""
+) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(
+        description=description, read_only=read_only, additional_constraints=constraints
+    )
     if floating is not None:
         descriptor.floating_point_range = [
             FloatingPointRange(from_value=floating[0], to_value=floating[1], step=0.0)
@@ -65,6 +88,12 @@ def _descriptor(description: str, floating=None, integer=None) -> ParameterDescr
 
 
 PARAMETERS = {
+    "image_transport": _descriptor(
+        "subscribe to camera/image_raw (raw: sensor_msgs/Image) or to camera/image_raw/compressed "
+        "(compressed: sensor_msgs/CompressedImage, JPEG or PNG, decoded with OpenCV); read-only: set at start",
+        read_only=True,
+        constraints=f"one of {', '.join(IMAGE_TRANSPORTS)}",
+    ),
     "layout_file": _descriptor("marker layout YAML; empty for the package's config/marker_layout.yaml"),
     "image_is_rectified": _descriptor("image already rectified: use camera_info.p and no distortion"),
     "corner_refinement": _descriptor(f"corner refinement, one of {sorted(CORNER_REFINEMENT)}"),
@@ -126,6 +155,11 @@ class TrackerNode(Node):
         for name, descriptor in PARAMETERS.items():
             self.declare_parameter(name, defaults[name], descriptor)
         self._values = {name: self.get_parameter(name).value for name in PARAMETERS}
+        transport = self._values["image_transport"]
+        if transport not in IMAGE_TRANSPORTS:
+            raise ValueError(
+                f"image_transport '{transport}' is not supported; expected one of {', '.join(IMAGE_TRANSPORTS)}"
+            )
         self.tracker = self._build_tracker(self._values)  # raises with a clear reason on a bad layout/setting
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -154,14 +188,24 @@ class TrackerNode(Node):
         self.last_result = None
         self.last_stamp_ns: int | None = None  # stamp of the last image processed
 
-        self.joint_pub = self.create_publisher(JointState, "/wrist/joint_states", 10)
-        self.markers_pub = self.create_publisher(ArucoMarkers, "/aruco/markers", 10)
-        self.debug_pub = self.create_publisher(Image, "/aruco/debug_image", qos_profile_sensor_data)
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(
-            CameraInfo, "/camera/camera_info", self._on_camera_info, qos_profile_sensor_data
-        )
-        self.create_subscription(Image, "/camera/image_raw", self._on_image, qos_profile_sensor_data)
+        self.joint_pub = self.create_publisher(JointState, "wrist/joint_states", 10)
+        self.markers_pub = self.create_publisher(ArucoMarkers, "aruco/markers", 10)
+        self.debug_pub = self.create_publisher(Image, "aruco/debug_image", qos_profile_sensor_data)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.camera_info_topic = self.create_subscription(
+            CameraInfo, "camera/camera_info", self._on_camera_info, qos_profile_sensor_data
+        ).topic_name
+        if transport == "compressed":
+            # image_transport's name for the transport: the base topic resolved (remapped), then /compressed
+            topic = self.resolve_topic_name("camera/image_raw") + "/compressed"
+            subscription = self.create_subscription(
+                CompressedImage, topic, self._on_compressed_image, qos_profile_sensor_data
+            )
+        else:
+            subscription = self.create_subscription(
+                Image, "camera/image_raw", self._on_image, qos_profile_sensor_data
+            )
+        self.image_topic = subscription.topic_name  # fully qualified, as logged and on /diagnostics
         # On the steady clock: under use_sim_time a stopped /clock must still show on /diagnostics.
         self.diagnostics_timer = self.create_timer(
             self._values["diagnostics_period"],
@@ -169,7 +213,9 @@ class TrackerNode(Node):
             clock=Clock(clock_type=ClockType.STEADY_TIME),
         )
         self.get_logger().info(
-            "tracking the wrist's marker bodies in /camera/image_raw; waiting for /camera/camera_info and images"
+            f"tracking the wrist's marker bodies in {self.image_topic} ({transport} transport, "
+            f"{subscription.msg_type.__name__}); waiting for {self.camera_info_topic} and images; publishing "
+            f"{self.joint_pub.topic_name}"
         )
 
     # -- parameters ---------------------------------------------------------------------------------------
@@ -229,7 +275,7 @@ class TrackerNode(Node):
         except CameraInfoError as error:
             # the camera's model is no longer known: no tracking with an older one until a valid one comes
             self.camera = None
-            self._refuse("refused_camera_info", f"/camera/camera_info refused: {error}")
+            self._refuse("refused_camera_info", f"{self.camera_info_topic} refused: {error}")
 
     def _on_image(self, message: Image) -> None:
         started = time.perf_counter()
@@ -238,22 +284,40 @@ class TrackerNode(Node):
             pixels = image_to_array(message)
             gray = to_gray(pixels, message.encoding)
         except ImageFormatError as error:
-            self._refuse("refused_images", f"/camera/image_raw refused: {error}")
+            self._refuse("refused_images", f"{self.image_topic} refused: {error}")
             return
+        self._track(message.header, pixels, message.encoding, gray, started)
+
+    def _on_compressed_image(self, message: CompressedImage) -> None:
+        started = time.perf_counter()
+        self.counts["frames"] += 1
+        try:
+            pixels = compressed_to_array(message.format, message.data)
+            encoding = decoded_encoding(pixels)
+            gray = to_gray(pixels, encoding)
+        except ImageFormatError as error:
+            self._refuse("refused_images", f"{self.image_topic} refused: {error}")
+            return
+        self._track(message.header, pixels, encoding, gray, started)
+
+    def _track(self, header, pixels: np.ndarray, encoding: str, gray: np.ndarray, started: float) -> None:
+        """One decoded image of either transport: ``header`` is its message's, ``started`` when its
+        callback began (the latency's origin)."""
         if self.camera is None:
             self._refuse(
-                "no_camera_info", "/camera/image_raw dropped: no valid /camera/camera_info received yet"
+                "no_camera_info",
+                f"{self.image_topic} dropped: no valid {self.camera_info_topic} received yet",
             )
             return
         if (gray.shape[1], gray.shape[0]) != (self.camera.width, self.camera.height):
             self.camera_mismatch = (
-                f"/camera/image_raw is {gray.shape[1]}x{gray.shape[0]} but /camera/camera_info is "
+                f"{self.image_topic} is {gray.shape[1]}x{gray.shape[0]} but {self.camera_info_topic} is "
                 f"{self.camera.width}x{self.camera.height}: not tracking with intrinsics of another image size"
             )
             self._refuse("camera_mismatch", self.camera_mismatch)
             return
         self.camera_mismatch = None
-        stamp_ns = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+        stamp_ns = header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
         if stamp_ns == self.last_stamp_ns:
             # The same frame again (a publisher re-sending what it thinks was lost): processed once only, so
             # the filter sees each image once.
@@ -263,13 +327,13 @@ class TrackerNode(Node):
         try:
             result = self.tracker.process(gray, stamp_ns * 1e-9, self.camera)
         except CameraMismatchError as error:  # checked above; the core checks again
-            self.camera_mismatch = f"/camera/image_raw not tracked: {error}"
+            self.camera_mismatch = f"{self.image_topic} not tracked: {error}"
             self._refuse("camera_mismatch", self.camera_mismatch)
             return
         except (cv2.error, ValueError, np.linalg.LinAlgError) as error:
             # OpenCV or the solver failing on an odd frame must not take the node down: count it, go on
             self._refuse("tracking_errors", f"tracking failed on an image: {error}")
-            self._publish_markers(message.header, None)  # the frame was handled: no markers from it
+            self._publish_markers(header, None)  # the frame was handled: no markers from it
             return
         tracked = result.angles is not None
         self.window.append(1 if tracked else 0)
@@ -277,8 +341,8 @@ class TrackerNode(Node):
             self.counts["tracked"] += 1
             self.last_tracked_wall = time.monotonic()
             joint_state = JointState(name=list(JOINT_NAMES))
-            joint_state.header.stamp = message.header.stamp
-            joint_state.header.frame_id = message.header.frame_id
+            joint_state.header.stamp = header.stamp
+            joint_state.header.frame_id = header.frame_id
             joint_state.position = [float(value) for value in result.filtered]
             joint_state.velocity = [float(value) for value in result.rates]
             self.joint_pub.publish(joint_state)
@@ -292,10 +356,10 @@ class TrackerNode(Node):
         # After the joint state, always: the simulated rig's lockstep takes /aruco/markers as the frame's
         # acknowledgement, and publishing is synchronous, so the joint state is on its way to every
         # subscriber before the markers (and the /clock they release) are.
-        self._publish_markers(message.header, result)
+        self._publish_markers(header, result)
         self.last_result = result
         if self.debug_pub.get_subscription_count() > 0:
-            self._publish_debug(message.header, pixels, message.encoding, result)
+            self._publish_debug(header, pixels, encoding, result)
         self.latencies.append(time.perf_counter() - started)
 
     def _refuse(self, counter: str, text: str) -> None:
@@ -353,13 +417,14 @@ class TrackerNode(Node):
         self.rejections_since_report = {}
         last = self.last_result
         if self.camera is None:
-            status.level, status.message = DiagnosticStatus.WARN, "waiting for a valid /camera/camera_info"
+            status.level = DiagnosticStatus.WARN
+            status.message = f"waiting for a valid {self.camera_info_topic}"
             if "refused_camera_info" in self.last_errors:
                 status.message += f" (last {self.last_errors['refused_camera_info']})"
         elif self.camera_mismatch is not None:
             status.level, status.message = DiagnosticStatus.ERROR, self.camera_mismatch
         elif self.counts["frames"] == 0:
-            status.level, status.message = DiagnosticStatus.WARN, "no images on /camera/image_raw yet"
+            status.level, status.message = DiagnosticStatus.WARN, f"no images on {self.image_topic} yet"
         elif lost_for is None or lost_for > self._values["lost_warn_after"]:
             status.level = DiagnosticStatus.WARN
             if last is not None and last.rejection is not None:
@@ -381,6 +446,7 @@ class TrackerNode(Node):
         mean_reprojection = np.mean(self.reprojection) if self.reprojection else float("nan")
         torsion = f"{last.angles.torsion:.5f}" if last is not None and last.angles is not None else "unknown"
         values = {
+            "image_topic": self.image_topic,
             "torsion_rad": torsion,  # ω_z of the last measurement (DESIGN.md §2: reported separately)
             "detection_rate": f"{np.mean(self.window) if self.window else 0.0:.3f}",
             "reprojection_error_px": f"{mean_reprojection:.3f}",

@@ -2,10 +2,15 @@
 # defaults; a params file or --ros-args -p overrides any of them. Units: SI and rad.
 aruco_tracker:
   ros__parameters:
+    # image_transport's transport of the camera images: "raw" subscribes to camera/image_raw
+    # (sensor_msgs/Image), "compressed" to camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or
+    # PNG: "jpeg", "png" or compressed_image_transport's "bgr8; jpeg compressed bgr8", decoded with OpenCV).
+    # Read-only: set it at start (-p image_transport:=compressed or a params file).
+    image_transport: raw
     # Marker layout (markers per body, body -> disc transforms, default camera); "" = the package's
     # config/marker_layout.yaml.
     layout_file: ""
-    # true: /camera/image_raw is already rectified; use camera_info.p (left 3x3) and no distortion.
+    # true: the camera images are already rectified; use camera_info.p (left 3x3) and no distortion.
     # false: use camera_info.k and camera_info.d (plumb_bob or rational_polynomial).
     image_is_rectified: false
     # Corner refinement: "edges" (line fits to the black square's four edges; the most accurate here),
