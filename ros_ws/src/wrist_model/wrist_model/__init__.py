@@ -4,9 +4,21 @@
 ``wrist_model.model_node`` does.
 """
 
-from .dynamics import Dynamics
-from .rod import RodModel
-from .statics import StaticsConvergenceError
-from .wrist import WristModel
+from importlib import import_module
 
-__all__ = ["Dynamics", "RodModel", "StaticsConvergenceError", "WristModel"]
+__all__ = ["Dynamics", "RodModel", "StaticsConvergenceError", "WristDescription", "WristModel"]
+_HOME = {
+    "Dynamics": ".dynamics",
+    "RodModel": ".rod",
+    "StaticsConvergenceError": ".statics",
+    "WristDescription": ".description",
+    "WristModel": ".wrist",
+}
+
+
+def __getattr__(name: str):
+    # Lazily: ``wrist_model.description`` (the geometry a tracker or a driver needs) must not load the GVS
+    # code and numba with it.
+    if name in _HOME:
+        return getattr(import_module(_HOME[name], __name__), name)
+    raise AttributeError(f"module 'wrist_model' has no attribute {name!r}")

@@ -16,45 +16,18 @@ import numpy as np
 import yaml
 
 from . import se3
+from .description import (
+    MOTOR_NAMES,
+    TENDON_NAMES,
+    default_config_path,
+    positive,
+    require,
+)
 from .homogenise import SpringDiscStack, box_inertia, disc_inertia, equivalent_rod
 from .rod import RodModel
 
-TENDON_NAMES = ("tendon_1", "tendon_2", "tendon_3", "tendon_4", "tendon_5")
-JOINT_NAMES = ("wrist_flexion", "wrist_deviation")
-MOTOR_NAMES = ("motor_1", "motor_2", "motor_3", "motor_4")
-
-
-def default_config_path() -> Path:
-    """The package's ``config/wrist.yaml`` (source tree, symlink install, or the ament share directory)."""
-    here = Path(__file__).resolve().parent.parent / "config" / "wrist.yaml"
-    if here.is_file():
-        return here
-    try:  # an installed (non-symlink) package keeps its YAML in the share directory
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("wrist_model")) / "config" / "wrist.yaml"
-    except Exception as error:
-        raise FileNotFoundError(f"cannot find wrist_model's config/wrist.yaml (looked at {here})") from error
-
-
-def _require(config: Mapping, path: str):
-    node = config
-    for key in path.split("."):
-        if not isinstance(node, Mapping) or key not in node:
-            raise ValueError(f"wrist configuration: missing key {path!r}")
-        node = node[key]
-    return node
-
-
-def _positive(config: Mapping, path: str, allow_zero: bool = False) -> float:
-    value = _require(config, path)
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"wrist configuration: {path} must be a number, got {value!r}") from None
-    if not np.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        raise ValueError(f"wrist configuration: {path} must be {'>=' if allow_zero else '>'} 0, got {value}")
-    return value
+# The names and the config file are the description's (description.py): defined once, re-exported here.
+_require, _positive = require, positive
 
 
 class WristModel(RodModel):
