@@ -7,15 +7,17 @@ sim.launch.py and rig.launch.py declare them), ``namespace`` (or an including fi
 ``set:="NODE.PARAM=VALUE ..."`` for any parameter.
 """
 
+import shutil
 import tempfile
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction, Shutdown
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, RegisterEventHandler, Shutdown
+from launch.event_handlers import OnShutdown
 from launch_ros.actions import Node
 
-from wrist_bringup.graph import launch_graph, namespaced_params_yaml, resolve_share_path
+from wrist_bringup.graph import GraphError, launch_graph, namespaced_params_yaml, resolve_share_path
 
 
 def graph_file(name: str) -> Path:
@@ -32,13 +34,17 @@ def _nodes(context):
         configurations,
         configurations.get("ros_namespace", ""),
     )
-    workdir = Path(tempfile.mkdtemp(prefix="wrist-launch-"))
+    workdir = None  # the namespaced params files, removed when launch shuts down
     actions = []
     for spec in graph.nodes:
         parameters = []
         for index, name in enumerate(spec.params_files):
             path = resolve_share_path(name, get_package_share_directory)
+            if not path.is_file():  # launch_ros would only warn and start the node without it
+                raise GraphError(f"{graph.source}: node {spec.name}: params file {path} does not exist")
             if spec.namespace:  # bare node-name keys apply only in the root namespace
+                if workdir is None:
+                    workdir = Path(tempfile.mkdtemp(prefix="wrist-launch-"))
                 rewritten = workdir / f"{spec.name}.params-{index}.yaml"
                 rewritten.write_text(namespaced_params_yaml(path, spec.namespace))
                 path = rewritten
@@ -56,6 +62,12 @@ def _nodes(context):
                 arguments=list(spec.arguments),
                 output="screen",
                 on_exit=Shutdown() if spec.required else None,
+            )
+        )
+    if workdir is not None:
+        actions.append(
+            RegisterEventHandler(
+                OnShutdown(on_shutdown=lambda event, context: shutil.rmtree(workdir, ignore_errors=True))
             )
         )
     return actions

@@ -247,6 +247,8 @@ def test_launch_files_declare_the_graph_arguments_the_runner_has():
     for name in ("sim", "rig"):
         text = (launch / f"{name}.launch.py").read_text()
         assert f'GRAPH = "{name}"' in text and "load_graph(" in text and "graph.arguments" in text
+        # its include scoped, so graph.launch.py's configurations do not leak into a file including this one
+        assert "GroupAction([fixed_graph, include], scoped=True" in text
     text = (launch / "graph.launch.py").read_text()
     for argument in ("graph", "namespace", "set"):
         assert (
@@ -254,3 +256,5 @@ def test_launch_files_declare_the_graph_arguments_the_runner_has():
             or f'DeclareLaunchArgument("{argument}"' in text
         )
     assert "launch_graph(" in text
+    # a missing params file is an error, as in graph_runner (launch_ros alone would warn and drop it)
+    assert "is_file()" in text and "GraphError(" in text
