@@ -14,6 +14,7 @@ import numpy as np
 import yaml
 
 from aruco_tracker.geometry import rotation_from_rpy, transform
+from wrist_model.description import WristDescription
 
 #: the marker's corners in its own frame, in ArUco's order (top-left, top-right, bottom-right, bottom-left),
 #: for a unit side; the order SOLVEPNP_IPPE_SQUARE expects
@@ -143,8 +144,15 @@ def parse_camera(section, where: str = "camera") -> tuple[CameraModel, np.ndarra
     return CameraModel(K=K, D=D, width=width, height=height, frame_id=frame_id), T_base_camera
 
 
-def parse_layout(data) -> Layout:
-    """Layout from the parsed YAML mapping (see config/marker_layout.yaml for the format)."""
+def wrist_geometry(description: WristDescription | None = None) -> WristGeometry:
+    """The discs the markers sit on, from the wrist description (default: wrist_model's wrist.yaml)."""
+    description = description or WristDescription.load()
+    return WristGeometry(description.length, np.asarray(description.disc_stations), description.disc_radius)
+
+
+def parse_layout(data, description: WristDescription | None = None) -> Layout:
+    """Layout from the parsed YAML mapping (see config/marker_layout.yaml for the format), on the wrist of
+    ``description`` (default: wrist_model's config/wrist.yaml)."""
     if not isinstance(data, dict):
         raise LayoutError("layout: expected a mapping with dictionary, wrist, bodies, camera")
     dictionary = str(data.get("dictionary", "DICT_4X4_50"))
@@ -152,12 +160,12 @@ def parse_layout(data) -> Layout:
         raise LayoutError(
             f"dictionary: '{dictionary}' is not an OpenCV predefined dictionary (cv2.aruco.DICT_*)"
         )
-    wrist_section = data.get("wrist") or {}
-    length = _positive(wrist_section.get("length", 0.08), "wrist.length")
-    stations = np.asarray(wrist_section.get("disc_stations", np.linspace(0.0, length, 5)), dtype=float)
-    wrist = WristGeometry(
-        length, stations, _positive(wrist_section.get("disc_radius", 0.03), "wrist.disc_radius")
-    )
+    if "wrist" in data:
+        raise LayoutError(
+            "wrist: the wrist's geometry is not the layout's: it comes from the wrist description "
+            "(wrist_model config/wrist.yaml, or the wrist_config given); remove the 'wrist' section"
+        )
+    wrist = wrist_geometry(description)
 
     bodies_section = data.get("bodies")
     if not isinstance(bodies_section, dict) or set(bodies_section) != {"base", "hand"}:
@@ -195,8 +203,8 @@ def parse_layout(data) -> Layout:
     return Layout(dictionary, wrist, bodies, camera, T_base_camera)
 
 
-def load_layout(path: str | Path) -> Layout:
-    """Read and validate a layout YAML file."""
+def load_layout(path: str | Path, description: WristDescription | None = None) -> Layout:
+    """Read and validate a layout YAML file (the wrist's geometry from ``description``, see parse_layout)."""
     try:
         with open(path, encoding="utf-8") as stream:
             data = yaml.safe_load(stream)
@@ -205,7 +213,7 @@ def load_layout(path: str | Path) -> Layout:
     except yaml.YAMLError as error:
         raise LayoutError(f"layout file '{path}' is not valid YAML: {error}") from error
     try:
-        return parse_layout(data)
+        return parse_layout(data, description)
     except LayoutError as error:
         raise LayoutError(f"{path}: {error}") from error
 

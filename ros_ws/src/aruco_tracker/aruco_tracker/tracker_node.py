@@ -57,8 +57,8 @@ from aruco_tracker.image_conversion import (
 from aruco_tracker.layout import LayoutError, default_layout_path, load_layout
 from aruco_tracker.tracker import FilterSettings, WristTracker
 from wrist_interfaces.msg import ArucoMarkers
+from wrist_model.description import JOINT_NAMES, WristDescription
 
-JOINT_NAMES = ["wrist_flexion", "wrist_deviation"]
 NODE_NAME = "aruco_tracker"
 #: image_transport's transports the node can subscribe with (the parameter's name and values are
 #: image_transport's own: raw is camera/image_raw, compressed its camera/image_raw/compressed sibling)
@@ -95,6 +95,10 @@ PARAMETERS = {
         constraints=f"one of {', '.join(IMAGE_TRANSPORTS)}",
     ),
     "layout_file": _descriptor("marker layout YAML; empty for the package's config/marker_layout.yaml"),
+    "wrist_config": _descriptor(
+        "wrist description YAML (wrist_model's format: the discs the markers sit on); empty for wrist_model's "
+        "config/wrist.yaml, the one the controller and the driver read too",
+    ),
     "image_is_rectified": _descriptor("image already rectified: use camera_info.p and no distortion"),
     "corner_refinement": _descriptor(f"corner refinement, one of {sorted(CORNER_REFINEMENT)}"),
     "corner_refinement_window": _descriptor(
@@ -221,7 +225,7 @@ class TrackerNode(Node):
     # -- parameters ---------------------------------------------------------------------------------------
     def _build_tracker(self, values: dict) -> WristTracker:
         layout_path = values["layout_file"] or str(default_layout_path())
-        layout = load_layout(layout_path)
+        layout = load_layout(layout_path, WristDescription.load(values["wrist_config"] or None))
         detector = DetectorSettings(
             dictionary=layout.dictionary,
             corner_refinement=values["corner_refinement"],

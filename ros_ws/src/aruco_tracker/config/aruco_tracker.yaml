@@ -10,6 +10,9 @@ aruco_tracker:
     # Marker layout (markers per body, body -> disc transforms, default camera); "" = the package's
     # config/marker_layout.yaml.
     layout_file: ""
+    # Wrist description (wrist_model's format): the discs the markers sit on; "" = wrist_model's
+    # config/wrist.yaml, the one the controller, the driver and the sim read.
+    wrist_config: ""
     # true: the camera images are already rectified; use camera_info.p (left 3x3) and no distortion.
     # false: use camera_info.k and camera_info.d (plumb_bob or rational_polynomial).
     image_is_rectified: false

@@ -1,5 +1,5 @@
 # Marker layout of the ArUco tracker: the markers on the two rigid bodies, the fixed transforms from the
-# bodies to the wrist's discs, the wrist geometry used to render it, and the default camera.
+# bodies to the wrist's discs, and the default camera.
 # Units: m and rad. Frames (DESIGN.md §2): wrist_base at the centre of disc 1, z along the undeformed wrist
 # toward the hand, +x palm side, +y thumb side; wrist_tip at the centre of disc 5.
 # A marker's frame is OpenCV's: origin at the marker centre, x to the right and y up in the printed marker,
@@ -10,13 +10,12 @@
 # OpenCV predefined dictionary (cv2.aruco.DICT_*). 4x4 bits: the largest cells for a given marker size.
 dictionary: DICT_4X4_50
 
-wrist:
-  length: 0.08                                  # disc 1 to disc 5 along the backbone (m): 5 discs, 2 cm apart
-  disc_stations: [0.0, 0.02, 0.04, 0.06, 0.08]  # arc length of each disc's centre (m)
-  disc_radius: 0.03                             # only drawn by the renderer (m)
+# The wrist's discs (how many, how far apart, how large) are not described here: they come from the wrist
+# description, wrist_model's config/wrist.yaml (5 discs 25 mm apart, 0.1 m from disc 1 to disc 5, 5 cm radius).
 
 bodies:
-  # The base body: four markers on the fixed platform around disc 1, tilted 20 deg toward the axis so that
+  # The base body: four markers on the fixed platform around disc 1, outside the discs (5 cm radius) as the
+  # camera sees them across the range, tilted 20 deg toward the axis so that
   # the body is not planar (a planar target seen face-on pins its tilt poorly).
   base:
     disc: 1                                     # the body is rigidly attached to disc 1 (wrist_base)
@@ -24,10 +23,10 @@ bodies:
     # aruco-calibrate refines the hand's transform from neutral-pose frames).
     pose_in_disc: {translation: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
     markers:
-      - {id: 0, size: 0.03, translation: [0.06, 0.06, 0.0], rpy: [0.349, -0.349, 0.0]}
-      - {id: 1, size: 0.03, translation: [-0.06, 0.06, 0.0], rpy: [0.349, 0.349, 0.0]}
-      - {id: 2, size: 0.03, translation: [-0.06, -0.06, 0.0], rpy: [-0.349, 0.349, 0.0]}
-      - {id: 3, size: 0.03, translation: [0.06, -0.06, 0.0], rpy: [-0.349, -0.349, 0.0]}
+      - {id: 0, size: 0.03, translation: [0.08, 0.08, 0.0], rpy: [0.349, -0.349, 0.0]}
+      - {id: 1, size: 0.03, translation: [-0.08, 0.08, 0.0], rpy: [0.349, 0.349, 0.0]}
+      - {id: 2, size: 0.03, translation: [-0.08, -0.08, 0.0], rpy: [-0.349, 0.349, 0.0]}
+      - {id: 3, size: 0.03, translation: [0.08, -0.08, 0.0], rpy: [-0.349, -0.349, 0.0]}
   # The hand body: a small pyramid on the hand side of disc 5, a flat centre marker and four markers on
   # faces tilted 30 deg outward, so that some faces stay well in view across +-50 deg in both joints.
   hand:

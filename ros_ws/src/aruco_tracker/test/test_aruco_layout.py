@@ -58,3 +58,30 @@ def test_unreadable_layout_file_is_refused_with_its_path(tmp_path):
     path.write_text("bodies: [unclosed\n")
     with pytest.raises(LayoutError, match=r"broken\.yaml"):
         load_layout(path)
+
+
+def test_the_wrist_under_the_markers_is_the_wrist_description(layout):
+    """One description: the discs come from wrist_model's wrist.yaml, not from a copy in the layout."""
+    from wrist_model.description import WristDescription
+
+    description = WristDescription.load()
+    assert layout.wrist.length == description.length
+    assert np.array_equal(layout.wrist.disc_stations, description.disc_stations)
+    assert layout.wrist.disc_radius == description.disc_radius
+
+
+def test_a_layout_describing_the_wrist_itself_is_refused(raw):
+    raw["wrist"] = {"length": 0.08, "disc_stations": [0.0, 0.02, 0.04, 0.06, 0.08], "disc_radius": 0.03}
+    with pytest.raises(LayoutError, match="comes from the wrist description"):
+        parse_layout(raw)
+
+
+def test_another_wrist_description_moves_the_discs(raw, tmp_path):
+    from wrist_model.description import WristDescription, load_config
+
+    config = load_config()
+    config["geometry"]["n_discs"] = 6
+    path = tmp_path / "wrist.yaml"
+    path.write_text(yaml.safe_dump(config))
+    layout = parse_layout(raw, WristDescription.load(path))
+    assert len(layout.wrist.disc_stations) == 6 and layout.wrist.length == pytest.approx(0.125)

@@ -57,7 +57,7 @@ from wrist_bringup.runner import GraphProcesses
 from wrist_control.reference import SampledReference
 from wrist_control.trajectories import JOINT_NAMES
 
-JOINTS = ["wrist_flexion", "wrist_deviation"]
+JOINTS = list(JOINT_NAMES)
 MOTIONS = ("flexion", "extension", "radial", "ulnar")
 CONTROLLERS = {"computed_torque": "computed_torque", "kinematic_pid": "pid"}  # study name -> node mode
 # The paper's named failure on its rig: springs softer than the controller's model, and the hand loaded.

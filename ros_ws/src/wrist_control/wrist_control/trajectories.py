@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-JOINT_NAMES = ("wrist_flexion", "wrist_deviation")
+from wrist_model.description import JOINT_NAMES  # noqa: F401 - defined once there, used from here
+
 LIMIT = np.deg2rad(50.0)
 
 # Unit directions in (flexion, deviation) of the paper's four motions (DESIGN.md §2 signs).

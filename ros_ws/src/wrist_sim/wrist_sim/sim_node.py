@@ -35,12 +35,12 @@ from aruco_tracker.camera_info import camera_info_fields
 from aruco_tracker.image_conversion import array_to_image
 from wrist_control.ros_parameters import declare, package_defaults
 from wrist_interfaces.msg import ArucoMarkers, ControllerState
+from wrist_model.description import JOINT_NAMES
 from wrist_sim.lockstep import LockstepMonitor, LoopTiming, Schedule
 from wrist_sim.parameters import SPECS
 from wrist_sim.rig import PortInUseError, RigConfig, SimulatedRig
 from wrist_sim.sim_clock import SimClock
 
-JOINT_NAMES = ["wrist_flexion", "wrist_deviation"]
 RECORDED = 2000  # history depth of the streams a recorder keeps (about 15 s of the rig's output)
 
 
@@ -442,7 +442,7 @@ class SimNode(Node):
 
     def publish_truth(self, t_ns: int) -> None:
         angles, rates = self.rig.true_angles()
-        truth = JointState(name=JOINT_NAMES, position=angles.tolist(), velocity=rates.tolist())
+        truth = JointState(name=list(JOINT_NAMES), position=angles.tolist(), velocity=rates.tolist())
         truth.header.stamp = _stamp(t_ns)
         truth.header.frame_id = "wrist_base"
         self.truth_publisher.publish(truth)
