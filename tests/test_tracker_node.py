@@ -695,3 +695,47 @@ def test_a_namespace_moves_every_topic_of_the_tracker(
     start_line = f"tracking the wrist's marker bodies in {image_topic} ({transport} transport, {msg_type})"
     assert start_line in node.log()
     assert "waiting for /left/camera/camera_info" in node.log()
+
+
+def test_a_camera_that_stops_is_an_error_on_diagnostics_within_a_second(tracker, ros_node, renderer):
+    """Issue 13: a dead peer shows as ERROR within 1 s. The tracker's peer is the camera (under sim time, the
+    simulator): once images have come, image_timeout (0.5 s) without one is reported at once, not at the next
+    diagnostics period, with how long the silence had lasted when it was reported."""
+    import re
+
+    node, camera = tracker
+    joint_states = ros_node.collect(JointState, "/wrist/joint_states")
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+
+    def make_image():
+        return image_message(renderer.render(FLEXION, DEVIATION), "mono8", camera.next_stamp())
+
+    publish_until(camera, make_image, lambda: len(joint_states.snapshot()) >= 3, "3 joint states")
+    seen = len(diagnostics.snapshot())
+
+    def tracker_status(array):
+        return next((s for s in array.status if s.name.startswith("aruco_tracker:")), None)
+
+    def first_error():
+        for array in diagnostics.snapshot()[seen:]:
+            status = tracker_status(array)
+            if status is not None and status.level == DiagnosticStatus.ERROR:
+                return status
+        return None
+
+    error = wait_until(first_error, 10.0, "an ERROR from the tracker once the images stop")
+    assert "no image on /camera/image_raw for" in error.message, error.message
+    silence = float(re.search(r"for ([0-9.]+) s", error.message).group(1))
+    assert 0.5 <= silence < 1.0, error.message  # reported when the silence began to count, not a period later
+    assert node.alive
+    # The camera comes back: the error clears.
+    seen = len(diagnostics.snapshot())
+
+    def recovered():
+        camera.publish(make_image())
+        statuses = [tracker_status(a) for a in diagnostics.snapshot()[seen:]]
+        return any(s is not None and s.level != DiagnosticStatus.ERROR for s in statuses)
+
+    wait_until(
+        recovered, 10.0, "the tracker's diagnostics out of ERROR once images come again", interval=0.05
+    )

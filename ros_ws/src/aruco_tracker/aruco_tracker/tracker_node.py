@@ -121,6 +121,11 @@ PARAMETERS = {
         "time without both bodies before diagnostics turn WARN (s)", floating=(0.0, 60.0)
     ),
     "diagnostics_period": _descriptor("diagnostics publishing period (s)", floating=(0.05, 1.0)),
+    "image_timeout": _descriptor(
+        "once images have come, this long without one (steady time, s) is an ERROR on /diagnostics, "
+        "reported at once: the camera (or, under sim time, the simulator) has stopped",
+        floating=(0.05, 60.0),
+    ),
     "max_principal_point_offset": _descriptor(
         "camera_info refused if K's principal point is farther than this fraction of the width (height) "
         "from the image's centre (intrinsics of another image size)",
@@ -216,6 +221,10 @@ class TrackerNode(Node):
             self._publish_diagnostics,
             clock=Clock(clock_type=ClockType.STEADY_TIME),
         )
+        # The camera is this node's peer: its silence is watched at 10 Hz and reported when it starts.
+        self.last_image_steady: float | None = None
+        self.images_stopped = False
+        self.create_timer(0.1, self._watch_images, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"tracking the wrist's marker bodies in {self.image_topic} ({transport} transport, "
             f"{subscription.msg_type.__name__}); waiting for {self.camera_info_topic} and images; publishing "
@@ -281,8 +290,29 @@ class TrackerNode(Node):
             self.camera = None
             self._refuse("refused_camera_info", f"{self.camera_info_topic} refused: {error}")
 
+    def _images_silent_for(self) -> float | None:
+        """Seconds since the last image, if images have come and stopped for longer than image_timeout."""
+        if self.last_image_steady is None:
+            return None
+        silent = time.monotonic() - self.last_image_steady
+        return silent if silent > self._values["image_timeout"] else None
+
+    def _watch_images(self) -> None:
+        silent = self._images_silent_for()
+        if silent is not None and not self.images_stopped:
+            self.images_stopped = True
+            self.get_logger().error(
+                f"no image on {self.image_topic} for {silent:.2f} s: is the camera (or the simulator) running?"
+            )
+            self._publish_diagnostics()
+        elif silent is None and self.images_stopped:
+            self.images_stopped = False
+            self.get_logger().info(f"images on {self.image_topic} again")
+            self._publish_diagnostics()
+
     def _on_image(self, message: Image) -> None:
         started = time.perf_counter()
+        self.last_image_steady = time.monotonic()
         self.counts["frames"] += 1
         try:
             pixels = image_to_array(message)
@@ -294,6 +324,7 @@ class TrackerNode(Node):
 
     def _on_compressed_image(self, message: CompressedImage) -> None:
         started = time.perf_counter()
+        self.last_image_steady = time.monotonic()
         self.counts["frames"] += 1
         try:
             pixels = compressed_to_array(message.format, message.data)
@@ -420,7 +451,14 @@ class TrackerNode(Node):
         rejected = ", ".join(f"{reason} {count}" for reason, count in self.rejections_since_report.items())
         self.rejections_since_report = {}
         last = self.last_result
-        if self.camera is None:
+        silent = self._images_silent_for()
+        if silent is not None:
+            status.level = DiagnosticStatus.ERROR
+            status.message = (
+                f"no image on {self.image_topic} for {silent:.2f} s: is the camera (or the simulator) running? "
+                "No wrist angles published"
+            )
+        elif self.camera is None:
             status.level = DiagnosticStatus.WARN
             status.message = f"waiting for a valid {self.camera_info_topic}"
             if "refused_camera_info" in self.last_errors:

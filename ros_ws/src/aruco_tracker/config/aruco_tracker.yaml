@@ -34,6 +34,9 @@ aruco_tracker:
     lost_warn_after: 0.2
     # /diagnostics publishing period (s); >= 1 Hz as the project requires.
     diagnostics_period: 1.0
+    # Once images have come, this long without one (s, steady time) is an ERROR on /diagnostics, reported at
+    # once (the camera, or under sim time the simulator, has stopped). The camera runs at 30 Hz.
+    image_timeout: 0.5
     # camera_info is refused if K's principal point lies farther than this fraction of its width (height)
     # from the image's centre: intrinsics of another image size (1280x720 ones on 640x480 put it 0.5 off).
     max_principal_point_offset: 0.2
