@@ -330,3 +330,39 @@ def test_a_namespace_moves_the_whole_controller(launch_node, ros_node):
           predicate=lambda s: list(s.measured_positions) == [0.0, 0.0])  # fmt: skip
     diagnostics.wait_for(1, timeout=10.0)
     assert "waiting for /left/wrist/joint_states" in process.log() and process.alive
+
+
+def test_a_driver_that_goes_silent_is_an_error_and_the_controller_holds(launch_node, ros_node):
+    """Issue 13: a dead driver left the controller reporting `controlling`. Without /wrist/motor_state for
+    actuation_timeout (0.25 s) the loop is open: mode hold, and an ERROR on /diagnostics naming why."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    launch_node("wrist_control", "controller_node")
+    states = ros_node.collect(ControllerState, "/wrist/controller_state")
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    feedback = ros_node.publisher(JointState, "/wrist/joint_states")
+    motors = ros_node.publisher(JointState, "/wrist/motor_state")
+    ros_node.wait_for_subscribers(feedback, timeout=30.0)
+    ros_node.wait_for_subscribers(motors, timeout=30.0)
+    motor_state = JointState(name=["motor_1", "motor_2", "motor_3", "motor_4"], position=[0.0] * 4)
+
+    def commanding():
+        motor_state.header.stamp = ros_node.node.get_clock().now().to_msg()
+        motors.publish(motor_state)
+        feedback.publish(_joint_state(ros_node))
+        recent = states.snapshot()[-5:]
+        return len(recent) == 5 and all(s.mode == "computed_torque" for s in recent)
+
+    wait_until(commanding, 30.0, "the controller commanding with motor states coming", interval=0.02)
+
+    def open_loop(array) -> bool:
+        feedback.publish(_joint_state(ros_node))  # the tracker still sees the wrist; the driver is gone
+        return any(
+            s.name.startswith("wrist_controller")
+            and s.level == DiagnosticStatus.ERROR
+            and "no motor state" in s.message
+            for s in array.status
+        )
+
+    diagnostics.wait_for(predicate=open_loop, timeout=10.0)
+    assert states.snapshot()[-1].mode == "hold"

@@ -255,6 +255,10 @@ class ControllerNode(Node):
         mode = result.mode if result is not None else "disabled"
         reason = result.reason if result is not None else "no control step yet"
         level = DiagnosticStatus.OK if not reason else DiagnosticStatus.WARN
+        if mode == "hold" and reason:
+            # Holding because a peer is gone (no motor state: the driver; stale joint states: the tracker),
+            # not on request (~/hold gives no reason): the loop is open, an ERROR.
+            level = DiagnosticStatus.ERROR
         if self.last_tick_steady is not None:
             still = self.steady.now().nanoseconds * 1e-9 - self.last_tick_steady
             if (
