@@ -366,3 +366,26 @@ def test_a_driver_that_goes_silent_is_an_error_and_the_controller_holds(launch_n
 
     diagnostics.wait_for(predicate=open_loop, timeout=10.0)
     assert states.snapshot()[-1].mode == "hold"
+
+
+def test_the_state_says_the_mode_it_is_really_in_from_the_start(launch_node, ros_node):
+    """Issue 12: the state was not published until feedback came, and said computed_torque while held. It goes
+    out at every tick from the start: disabled (no joint state yet), the law, hold after ~/hold, the law again."""
+    launch_node("wrist_control", "controller_node")
+    states = ros_node.collect(ControllerState, "/wrist/controller_state")
+    states.wait_for(3, timeout=30.0)
+    assert {s.mode for s in states.snapshot()} == {"disabled"}
+    assert all(not s.tensions for s in states.snapshot())  # and nothing commanded
+    feedback = ros_node.publisher(JointState, "/wrist/joint_states")
+    ros_node.wait_for_subscribers(feedback, timeout=30.0)
+    _feed(ros_node, feedback, states, "the law commanding", predicate=lambda s: s.mode == "computed_torque")
+    ros_node.call(SetBool, "/wrist_controller/hold", SetBool.Request(data=True), timeout=30.0)
+    _feed(ros_node, feedback, states, "the state saying hold", predicate=lambda s: s.mode == "hold")
+    ros_node.call(SetBool, "/wrist_controller/hold", SetBool.Request(data=False), timeout=30.0)
+
+    def following_again():
+        feedback.publish(_joint_state(ros_node))
+        recent = states.snapshot()[-5:]
+        return len(recent) == 5 and all(s.mode == "computed_torque" for s in recent)
+
+    wait_until(following_again, 20.0, "the law again after the hold is released", interval=0.02)
