@@ -41,6 +41,7 @@ from aruco_tracker.detection import DetectorSettings  # noqa: E402
 from aruco_tracker.layout import parse_layout  # noqa: E402
 from aruco_tracker.renderer import MarkerRenderer, RenderOptions  # noqa: E402
 from aruco_tracker.tracker import FilterSettings, WristTracker  # noqa: E402
+from wrist_model.description import WristDescription  # noqa: E402
 
 FPS = 30.0
 #: image sizes of the side-by-side timing against detectMarkers alone
@@ -80,7 +81,7 @@ def scaled_markers(data: dict, scale: float) -> dict:
 def camera_distance(data: dict, distance: float) -> dict:
     """Camera on the axis at ``distance`` (m) from the hand body's face."""
     data = copy.deepcopy(data)
-    hand_face = data["wrist"]["length"] + data["bodies"]["hand"]["pose_in_disc"]["translation"][2]
+    hand_face = WristDescription.load().length + data["bodies"]["hand"]["pose_in_disc"]["translation"][2]
     data["camera"]["pose_in_base"]["translation"][2] = hand_face + distance
     return data
 
@@ -320,7 +321,9 @@ def print_side_by_side(row: dict) -> None:
 
 def configurations(quick: bool):
     data = base_layout()
-    yield "default (640x480, 0.30 m, noise 2)", data, {}
+    hand_face = WristDescription.load().length + data["bodies"]["hand"]["pose_in_disc"]["translation"][2]
+    distance = data["camera"]["pose_in_base"]["translation"][2] - hand_face
+    yield f"default (640x480, {distance:.2f} m, noise 2)", data, {}
     for scale in (0.75, 1.25) if quick else (0.5, 0.75, 1.25):
         yield f"marker size x{scale}", scaled_markers(data, scale), {}
     for distance in (0.25, 0.40) if quick else (0.25, 0.35, 0.40, 0.50):

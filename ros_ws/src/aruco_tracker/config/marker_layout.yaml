@@ -40,7 +40,8 @@ bodies:
       - {id: 14, size: 0.02, translation: [0.0, -0.025, -0.0075], rpy: [0.524, 0.0, 0.0]}
 
 # The default camera: intrinsics for the renderer and for the tracker until a camera_info arrives, and the
-# renderer's camera pose. On the wrist axis, 0.3 m beyond the hand, looking back at it (optical z = -z).
+# renderer's camera pose. On the wrist axis, 0.28 m beyond the hand's markers (0.395 m from wrist_base: the
+# 0.1 m wrist and the 15 mm pyramid below it), looking back at it (optical z = -z).
 camera:
   width: 640
   height: 480
