@@ -47,22 +47,21 @@ class Run:
     metrics: Metrics
 
 
-def driver_mapping(model, plant_parameters):
-    """The driver mapping that describes a rig built from ``model`` (zero at the pretension equilibrium)."""
+def driver_mapping(model):
+    """The driver's MotorMapping of a rig built as ``model``'s description says (``wrist_model.transmission``:
+    zero at the pretension equilibrium)."""
     from wrist_driver.mapping import MotorMapping
+    from wrist_model.transmission import rig_transmission
 
-    p = plant_parameters
-    driven = list(model.motor_tendons)
-    pretensions = model.motor_tensions(np.full(len(driven), p.pretension), p.passive_tension)
-    zero_lengths = model.tendon_lengths(model.statics(pretensions))[driven]
+    transmission = rig_transmission(model)
     return MotorMapping(
-        motor_tendons=tuple(i + 1 for i in driven),
-        spool_radius=p.spool_radius,
-        microsteps_per_rev=round(2 * np.pi / p.step_angle) * p.microsteps,
-        zero_lengths=tuple(float(v) for v in zero_lengths),
-        zero_tension=p.pretension,
-        tendon_compliance=1.0 / p.tendon_stiffness,
-        max_speed=p.max_speed,
+        motor_tendons=tuple(transmission["motor_tendons"]),
+        spool_radius=transmission["spool_radius"],
+        microsteps_per_rev=transmission["microsteps_per_rev"],
+        zero_lengths=tuple(transmission["zero_lengths"]),
+        zero_tension=transmission["zero_tension"],
+        tendon_compliance=transmission["tendon_compliance"],
+        max_speed=transmission["max_speed"],
     )
 
 
@@ -91,7 +90,7 @@ def simulate(
     plant = WristPlant(plant_model, PlantParameters.from_wrist(plant_model))
     if scenario.payload_mass:
         plant_model.set_payload(scenario.payload_mass)
-    mapping = driver_mapping(model, PlantParameters.from_wrist(model))
+    mapping = driver_mapping(model)
     loop = ControlLoop(model, mode, parameters)
     if reference is not None:
         loop.set_reference(reference)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .description import WristDescription
 from .integrators import ElasticTendons, ImplicitIntegrator
 from .wrist import MOTOR_NAMES, WristModel
 
@@ -48,16 +49,19 @@ class PlantParameters:
 
     @classmethod
     def from_wrist(cls, model: WristModel, **changes) -> PlantParameters:
-        motors = model.config["motors"]
+        """The rig as ``model``'s wrist description has it (its motors section, read by
+        ``WristDescription``: the same values the driver's mapping is derived from, ``transmission``), with
+        ``changes`` by field name; the undriven tendons carry the pretension too."""
+        described = WristDescription.from_config(model.config)
         values = {
-            "tendon_stiffness": float(motors["tendon_stiffness"]),
-            "spool_radius": float(motors["spool_radius"]),
-            "step_angle": float(motors["step_angle"]),
-            "microsteps": int(motors["microsteps"]),
-            "max_speed": float(motors["max_speed"]),
-            "max_torque": float(motors["max_torque"]),
-            "pretension": float(motors["pretension"]),
-            "passive_tension": float(motors["pretension"]),
+            "tendon_stiffness": described.tendon_stiffness,
+            "spool_radius": described.spool_radius,
+            "step_angle": described.step_angle,
+            "microsteps": described.microsteps,
+            "max_speed": described.max_speed,
+            "max_torque": described.max_torque,
+            "pretension": described.pretension,
+            "passive_tension": described.pretension,
         }
         values.update(changes)
         parameters = cls(**values)

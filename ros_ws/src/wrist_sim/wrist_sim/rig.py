@@ -11,9 +11,10 @@ are exposed and released, and what the rig waits for, is the lockstep's business
 firmware emulator's watchdog and uptime run on the rig's simulated time, so they measure what the loop
 sees, not how busy the machine is.
 
-The driver's tendon↔motor mapping must describe this rig for the loop to be right:
-:meth:`SimulatedRig.driver_mapping` gives the values (spool radius, zero lengths at the pretension,
-compliance) that make them agree, and the sim graph passes them to the driver.
+The driver's tendon↔motor mapping must describe this rig for the loop to be right: it describes the nominal
+wrist (``wrist_model.transmission``: spool radius, zero lengths at the pretension, compliance), which the
+driver derives from the same wrist.yaml; :meth:`SimulatedRig.driver_mapping` gives those values, with the
+rig's motor directions, for a test to compare with the driver's parameters.
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ import numpy as np
 
 from aruco_tracker.layout import default_layout_path, load_layout
 from aruco_tracker.renderer import MarkerRenderer, RenderOptions
-from wrist_control.evaluation import driver_mapping
 from wrist_driver.device_model import DeviceConfig
 from wrist_driver.emulator import DeviceEmulator
-from wrist_model.plant import PlantParameters, WristPlant
+from wrist_model.plant import WristPlant
+from wrist_model.transmission import rig_transmission
 from wrist_model.wrist import WristModel
 
 
@@ -93,11 +94,12 @@ class SimulatedRig:
                 f"motor_directions must be four values of +1 or -1, got {config.motor_directions}"
             )
         self.config = config
-        self.nominal_model = nominal = WristModel.from_yaml(config.wrist_config)
+        self.nominal_model = WristModel.from_yaml(
+            config.wrist_config
+        )  # the description; the driver's mapping
         self.plant = WristPlant.from_yaml(config.wrist_config, mismatch=config.mismatch, dt=config.dt)
         if config.payload_mass:
             self.plant.model.set_payload(config.payload_mass)  # raises naming a bad mass
-        self.nominal_parameters = PlantParameters.from_wrist(nominal)
         if config.command_latency < 0.0:
             raise ValueError(f"command_latency must be >= 0 s, got {config.command_latency}")
         self.steps = 0
@@ -176,14 +178,9 @@ class SimulatedRig:
         return self.renderer.render_pose(tip, discs, rng=self.rng)
 
     def driver_mapping(self) -> dict[str, object]:
-        """Driver parameters (wrist_driver's names) that describe this rig's nominal transmission."""
-        mapping = driver_mapping(self.nominal_model, self.nominal_parameters)
+        """Driver parameters (wrist_driver's names) that describe this rig's nominal transmission: the
+        description's (``rig_transmission``, whatever the plant's mismatch) and the rig's motor directions."""
         return {
-            "motor_tendons": list(mapping.motor_tendons),
-            "spool_radius": mapping.spool_radius,
-            "microsteps_per_rev": mapping.microsteps_per_rev,
+            **rig_transmission(self.nominal_model),
             "motor_directions": [int(d) for d in self.directions],
-            "zero_lengths": list(mapping.zero_lengths),
-            "zero_tension": mapping.zero_tension,
-            "tendon_compliance": mapping.tendon_compliance,
         }
