@@ -23,9 +23,9 @@ from wrist_interfaces.msg import TendonCommand  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ros_ws" / "src" / "wrist_driver" / "test"))
 from firmware_host import HostFirmware, SimulatedMega  # noqa: E402
-from test_driver_node import REACHES, lifecycle_state  # noqa: E402
+from test_driver_node import REACHES, TEST_MAPPING, lifecycle_state  # noqa: E402
 
-STEPS_PER_METRE = 1600 / (2 * math.pi * 0.006)  # the package YAML's 6 mm spool, 1600 microsteps/rev
+STEPS_PER_METRE = 1600 / (2 * math.pi * 0.006)  # TEST_MAPPING's 6 mm spool, 1600 microsteps/rev
 
 
 @pytest.fixture(params=["host_core", "simulated_mega"])
@@ -66,7 +66,9 @@ def test_driver_moves_the_firmware_steppers_to_the_commanded_steps(launch_node, 
     commands = ros_node.publisher(TendonCommand, "/wrist/tendon_command")
     # One command, then the motors watched until they get there: the command watchdog out of the way.
     driver = launch_node(
-        "wrist_driver", "driver_node", parameters={"port": firmware.port, "command_watchdog": 30.0}
+        "wrist_driver",
+        "driver_node",
+        parameters={"port": firmware.port, "command_watchdog": 30.0, **TEST_MAPPING},
     )
     ros_node.wait_for_node("wrist_driver", timeout=20.0, process=driver)
     assert change_state(ros_node, Transition.TRANSITION_CONFIGURE), driver.log()
@@ -96,7 +98,8 @@ def test_command_rates_move_the_firmware_steppers_along_until_the_lead_ends(laun
     diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
     motor_state = ros_node.collect(JointState, "/wrist/motor_state")
     commands = ros_node.publisher(TendonCommand, "/wrist/tendon_command")
-    parameters = {"port": firmware.port, "autostart": True, "command_watchdog": 30.0}  # one command, watched
+    # One command, watched: the command watchdog out of the way.
+    parameters = {"port": firmware.port, "autostart": True, "command_watchdog": 30.0, **TEST_MAPPING}
     driver = launch_node("wrist_driver", "driver_node", parameters=parameters)
     ros_node.wait_for_node("wrist_driver", timeout=20.0, process=driver)
     wait_until(lambda: driver_status(diagnostics, "motors_enabled") == "true", 20.0, "motors enabled")

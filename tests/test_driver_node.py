@@ -33,7 +33,10 @@ REACHES = {
     Transition.TRANSITION_ACTIVE_SHUTDOWN: "finalized",
 }
 TENDONS = ["tendon_1", "tendon_2", "tendon_3", "tendon_4", "tendon_5"]
-# The package YAML's mapping: 6 mm spool, 1600 microsteps/rev, zero lengths 0.1 m at 2 N, inextensible.
+# The mapping these tests' arithmetic uses (6 mm spool, 1600 microsteps/rev, zero lengths 0.1 m at 2 N,
+# inextensible), given as overrides: the driver's own defaults come from wrist_model's wrist.yaml
+# (tests/test_description_agreement.py checks those).
+TEST_MAPPING = {"spool_radius": 0.006, "zero_lengths": [0.1] * 4, "tendon_compliance": 0.0}
 STEPS_PER_METRE = 1600 / (2 * math.pi * 0.006)
 
 
@@ -56,7 +59,7 @@ class Driver:
         self.commands = probe.publisher(TendonCommand, f"{namespace}/wrist/tendon_command")
         # These tests send one-off commands and watch the motors get there: a command watchdog of 30 s (the
         # YAML's 0.1 s would hold them after 0.1 s); its own tests (test_driver_watchdog.py) use the YAML's.
-        defaults = {"port": port, "reconnect_period": 0.1, "command_watchdog": 30.0}
+        defaults = {"port": port, "reconnect_period": 0.1, "command_watchdog": 30.0, **TEST_MAPPING}
         where = {"remappings": {"__ns": namespace}} if namespace else {}
         self.process = launch_node(
             "wrist_driver", "driver_node", parameters={**defaults, **parameters}, **where

@@ -48,53 +48,46 @@ wrist_driver:
     ack_age_warn: 0.25
 
     # --- tendon <-> motor mapping (wrist_driver/mapping.py) --------------------------------------
-    # [configure] Tendon (1..5) driven by each motor; DESIGN.md section 2: motors 1..4 drive tendons 1, 2, 4, 5.
-    motor_tendons: [1, 2, 4, 5]
-    # [configure] Spool radius on the motor shaft (m). Assumed: the paper gives none (a coupler per motor).
-    spool_radius: 0.006
-    # [configure] Microsteps per shaft revolution: 200 full steps (1.8 deg) x 8 (DM542 DIP switches). Must equal
-    # what the firmware reports in its handshake, or configure fails.
-    microsteps_per_rev: 1600
+    # [start-up] The wrist description (wrist_model's format) the mapping comes from; "" = wrist_model's
+    # config/wrist.yaml, the file the controller, the tracker, the model and the sim read. Read-only.
+    wrist_config: ""
+    # Not in this file: motor_tendons, spool_radius, microsteps_per_rev, zero_lengths, zero_tension,
+    # tendon_compliance, max_speed and motor_torque describe the wrist's hardware, so their defaults are
+    # derived from wrist_config at start (wrist_model.transmission; the zero lengths from the model's statics
+    # at the pretension), never copied: `ros2 param get` shows them. [configure] An override (params file,
+    # -p) still wins; the driver names each one that disagrees with the description (WARN at start,
+    # mapping_overrides in /diagnostics).
     # [configure] +1 if positive steps reel the tendon in, -1 if the motor is mounted the other way.
     motor_directions: [1, 1, 1, 1]
     # [configure] Step count of each motor at its zero (where the tendon has zero_lengths at zero_tension).
     zero_offset_steps: [0, 0, 0, 0]
-    # [configure] Tendon length between base and tip discs at the zero (m): the straight wrist (4 gaps of 2 cm
-    # plus discs; assumed 0.1 m, matching wrist_model's default rod length).
-    zero_lengths: [0.1, 0.1, 0.1, 0.1]
-    # [configure] Tension at the zero (N): the pretension the tendons were tightened to.
-    zero_tension: 2.0
-    # [configure] Tendon compliance (m/N): stretch per newton over the free length (L / EA). 0 = inextensible.
-    tendon_compliance: 0.0
-    # [configure] Spool travel limits (rad); commands beyond them are refused, not clipped. +-1.5 turns =
-    # +-57 mm of cable at 6 mm radius, well beyond the +-50 deg wrist range.
+    # [configure] Spool travel limits (rad); commands beyond them are refused, not clipped. +-1.5 turns:
+    # +-2 pi x 1.5 x spool_radius of cable (+-75 mm on wrist.yaml's 8 mm spools), well beyond the +-50 deg
+    # wrist range.
     travel_min: -9.42477796
     travel_max: 9.42477796
-    # [configure] Shaft speed limit (rad/s): 2 rev/s, where a 0.35 N m stepper still has most of its torque.
-    # A command's velocity feedforward (its length_rates / tension_rates) beyond it is limited to it and
-    # counted (commands_feedforward_limited in /diagnostics), not refused.
-    max_speed: 12.5663706
-    # [configure] Shaft acceleration limit (rad/s^2).
+    # [configure] Shaft acceleration limit (rad/s^2): max_speed reached within 0.05 s (with wrist.yaml's
+    # 6 rad/s).
     max_acceleration: 125.663706
 
     # --- command envelope (wrist_driver/commands.py, supervision.py) ---------------------------------
     # What a TendonCommand may ask, from the wrist description (wrist_model config/wrist.yaml) and the motors
     # (Table I); a command outside is refused, counted by reason (refused_tension, refused_length,
     # refused_travel), never clipped. Lengths are checked at the command and 50 ms ahead along its rates.
-    # [configure] Torque a motor holds (N m, Table I: 0.35). The largest tension a command may ask is
-    # motor_torque / spool_radius: 43.75 N on the rig's 8 mm spools (58.3 N at this file's 6 mm); beyond it
-    # the motor stalls. Negative tensions are refused too (tendons only pull).
-    motor_torque: 0.35
+    # The largest tension a command may ask is motor_torque / spool_radius (both from the description: 0.35
+    # N m / 8 mm = 43.75 N); beyond it the motor stalls. Negative tensions are refused too (tendons only pull).
     # [configure] How far a driven tendon may be commanded below (shortening) or above (lengthening) its
     # zero length (m). The statics of the wrist description over every combination of 0..43.75 N on the
     # four motors (within the +-50 deg range or not) make a tendon at most 80.5 mm shorter than at the 2 N
     # zero (86.8 mm with the 0.5 kg payload: three tendons at the motors' limit pull the fourth in): shorter
-    # is a length no tension the motors hold reaches, and the motor stalls trying (the spool travel, +-57 mm
-    # at 6 mm / +-75 mm at 8 mm, is the tighter bound here). They make it at most 30.8 mm longer (39.7 mm
-    # with the payload: the outside of a bend); a tendon paid out further only goes slack, which stalls
-    # nothing, and the kinematic PID baseline (wrist_control) holds its 50 deg poses by overshooting its
-    # kinematic angle, paying the outside tendons out by up to 45 mm (measured over make demo's study): 60 mm
-    # leaves it 15 mm.
+    # is a length no tension the motors hold reaches, and the motor stalls trying (the spool travel, +-75 mm
+    # at 8 mm, is the tighter bound here). They make it at most 30.8 mm longer (39.7 mm with the payload: the
+    # outside of a bend); a tendon paid out further only goes slack, which stalls nothing, and the kinematic
+    # PID baseline (wrist_control) holds its 50 deg poses by overshooting its kinematic angle, paying the
+    # outside tendons out by up to 45 mm (measured over make demo's study): 60 mm leaves it 15 mm. These
+    # four length limits are margins chosen over the description's statics and the controllers' behaviour,
+    # not derived at start (that takes a search over tension combinations): wrist_driver's
+    # test/test_driver_wrist_description.py checks the description's statics against them.
     tendon_shortening_limit: 0.09
     tendon_lengthening_limit: 0.06
     # [configure] The same for the mean of the four driven tendons' lengths (m): the four sit at the corners
@@ -118,10 +111,10 @@ wrist_driver:
     # command_speed_factor x max_speed; a target further away is moved only that far toward it and counted
     # (commands_rate_limited; the first command after activation, a hold or a re-zero is not limited: the
     # firmware ramps to it). Not 1: the motors cannot follow faster than max_speed anyway, and the
-    # controller's governed steps ask more of the rig's 6 rad/s spools (9.0 rad/s over make demo's study in
-    # process, 12.0 rad/s through the sim graph with the tracker's noise; their velocities are limited to
-    # max_speed and counted as commands_feedforward_limited): limiting those would change nothing the motors
-    # do. 3: what it stops is a jump, a target no motor reaches in the time the stamps allow (0 -> 50 deg in
+    # controller's governed steps ask more of wrist.yaml's 6 rad/s spools (9.0 rad/s over make demo's study
+    # in process, 12.0 rad/s through the sim graph with the tracker's noise; their velocities are limited
+    # to max_speed and counted as commands_feedforward_limited): limiting those would change nothing the
+    # motors do. 3: what it stops is a jump, a target no motor reaches in the time the stamps allow (0 -> 50 deg in
     # 10 ms asks some 300 rad/s; the controller's adaptation, updating its model, moves every length by
     # 4.6 mm in one 10 ms tick on the mismatched rig: 57 rad/s, limited and counted).
     command_speed_factor: 3.0

@@ -30,6 +30,7 @@ the last status and of the last command are given on the wall clock (and the com
 from __future__ import annotations
 
 import enum
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from wrist_driver.commands import REFUSAL_CATEGORIES
@@ -111,8 +112,10 @@ def driver_report(
     configure_error: str = "",
     configure_failures: int = 0,
     supervision: Supervision | None = None,
+    configuration: Sequence[tuple[str, str]] = (),
 ) -> Report:
-    """Level, one-line message and key/values for the driver's DiagnosticStatus; ``now`` on the link clock."""
+    """Level, one-line message and key/values for the driver's DiagnosticStatus; ``now`` on the link clock.
+    ``configuration``: key/values appended as they are (where the mapping comes from, its overrides)."""
     supervision = supervision or Supervision()
     values: list[tuple[str, str]] = [("lifecycle_state", lifecycle_state)]
     level, message = Level.OK, f"{lifecycle_state}, connected"
@@ -210,6 +213,7 @@ def driver_report(
         ("last_command_source", supervision.commander),
         ("command_source_gone", str(supervision.commander_gone).lower()),
     ]
+    values += list(configuration)
     return Report(level, message, values)
 
 

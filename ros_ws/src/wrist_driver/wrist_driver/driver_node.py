@@ -20,6 +20,10 @@ Lifecycle   configure: open the port and handshake (coping with the Mega's reset
 Services    /wrist_driver/zero (std_srvs/Trigger): the motors' current positions become their zero
             (zero_offset_steps), e.g. after tightening the tendons by hand to zero_tension; refused while the
             motors move or the driver is unconfigured.
+Parameters  the mapping's (spool, microsteps, zero lengths, compliance, speed, torque) default to what the
+            wrist description ``wrist_config`` gives (wrist_driver.wrist_description; the zero lengths from
+            the model's statics, once at start); an override that disagrees is named at start (WARN) and in
+            /diagnostics (``mapping_overrides``).
 The serial I/O runs in its own thread (wrist_driver.connection), which also reconnects after the device
 vanishes; the executor only reads its state, so /diagnostics keeps its rate while the device is gone. The
 /diagnostics timer runs on the steady clock: it goes on under use_sim_time when /clock stops. The command
@@ -76,6 +80,7 @@ from wrist_driver.peers import ClockWatch, CommanderWatch
 from wrist_driver.publisher_gid import PublisherAwareExecutor, gid_text, mark, taker
 from wrist_driver.stepper import MOTION_LEAD_MS
 from wrist_driver.supervision import CommandWatchdog, RateLimiter, SourceArbiter
+from wrist_driver.wrist_description import DescribedMapping
 from wrist_interfaces.msg import TendonCommand
 
 NODE_NAME = "wrist_driver"
@@ -94,14 +99,15 @@ SHUTDOWN_ERRORS = (_rclpy.RCLError, InvalidHandle)
 
 
 def installed_defaults() -> dict:
-    """The ros__parameters of the installed config/wrist_driver.yaml."""
+    """The ros__parameters of the installed config/wrist_driver.yaml (without the described parameters:
+    their defaults come from the wrist description, wrist_driver.wrist_description)."""
     path = f"{get_package_share_directory('wrist_driver')}/config/wrist_driver.yaml"
     with open(path, encoding="utf-8") as stream:
         return yaml.safe_load(stream)[NODE_NAME]["ros__parameters"]
 
 
-def _descriptor(description: str, floating=None, integer=None) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(description=description)
+def _descriptor(description: str, floating=None, integer=None, read_only=False) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(description=description, read_only=read_only)
     if floating is not None:
         descriptor.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
     if integer is not None:
@@ -112,6 +118,10 @@ def _descriptor(description: str, floating=None, integer=None) -> ParameterDescr
 STARTUP = {
     "autostart": _descriptor("configure and activate at start (default false: rig safety)"),
     "diagnostics_period": _descriptor("/diagnostics period (s)", floating=(0.05, 1.0)),
+    "wrist_config": _descriptor(
+        "wrist description YAML the mapping defaults are derived from; empty = wrist_model's config/wrist.yaml",
+        read_only=True,
+    ),
 }
 CONFIGURE = {
     "port": _descriptor(
@@ -222,8 +232,14 @@ class DriverNode(LifecycleNode):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         defaults = installed_defaults()
+        # The mapping's defaults are the wrist description's (its statics for the zero lengths: once, here);
+        # an override (params file, -p) still wins, and is named below.
+        self.declare_parameter("wrist_config", defaults["wrist_config"], STARTUP["wrist_config"])
+        self.described = DescribedMapping.load(self.get_parameter("wrist_config").value)
+        defaults = {**defaults, **self.described.values}
         for name, descriptor in PARAMETERS.items():
-            self.declare_parameter(name, defaults[name], descriptor)
+            if name != "wrist_config":
+                self.declare_parameter(name, defaults[name], descriptor)
         self._values = {name: self.get_parameter(name).value for name in PARAMETERS}
         build_mapping(self._values)  # a bad YAML or override fails here, naming the field
         build_settings(self._values)
@@ -296,6 +312,9 @@ class DriverNode(LifecycleNode):
             f"{self.command_topic}, motor state on {self.motor_state_pub.topic_name}, diagnostics on "
             f"{self.diagnostics_pub.topic_name}, zero at {zero.service_name}; {waits_for}"
         )
+        self.get_logger().info(self.described.start_line(self._values))
+        for line in self.described.warnings(self._values):
+            self.get_logger().warning(line)
 
     # -- lifecycle ------------------------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -698,6 +717,7 @@ class DriverNode(LifecycleNode):
             self.configure_error,
             self.configure_failures,
             self._supervision(wall),
+            self.described.diagnostic_values(self._values),
         )
         status = DiagnosticStatus(
             level=bytes([int(report.level)]),
@@ -757,7 +777,11 @@ def main(args=None) -> None:
     rclpy.init(args=args)
     node = None
     try:
-        node = DriverNode()
+        try:
+            node = DriverNode()
+        except ValueError as error:  # a wrist_config or a parameter that makes no mapping: say why, exit 1
+            rclpy.logging.get_logger(NODE_NAME).fatal(f"cannot start: {error}")
+            raise SystemExit(1) from None
         executor = PublisherAwareExecutor()  # the commands' publisher gids (wrist_driver.publisher_gid)
         executor.add_node(node)
         executor.spin()
