@@ -1,4 +1,5 @@
-"""The sim graph: its driver describes the simulated rig, and the whole loop moves the wrist where asked."""
+"""The sim graph: its driver shares the sim's port and wrist description, and the whole loop moves the wrist
+where asked."""
 
 from __future__ import annotations
 
@@ -12,22 +13,19 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from wrist_bringup.graph import load_graph
-from wrist_sim.rig import RigConfig, SimulatedRig
+from wrist_driver.wrist_description import DESCRIBED
 
 GRAPH = Path(__file__).resolve().parents[1] / "ros_ws/src/wrist_bringup/graphs/sim.yaml"
 
 
-def test_driver_mapping_of_the_sim_graph_describes_the_rig(tmp_path):
-    driver = load_graph(GRAPH).node("wrist_driver").parameters
-    expected = SimulatedRig(RigConfig(link_path=str(tmp_path / "tty"))).driver_mapping()
-    for key, value in expected.items():
-        configured = driver.get(key)
-        if configured is None:  # left at the driver's package default: compare with that
-            continue
-        assert np.allclose(configured, value, rtol=1e-6), (
-            f"wrist_driver.{key}: graph {configured}, rig {value}"
-        )
-    assert driver["port"] == load_graph(GRAPH).node("wrist_sim").parameters["link_path"]
+def test_the_sim_graph_gives_the_driver_no_copy_of_the_wrist_description():
+    """The driver derives its mapping from wrist.yaml, as the sim does (its effective parameters are checked
+    against the simulated rig in test_description_agreement.py); the graph only joins their ports."""
+    graph = load_graph(GRAPH)
+    driver = graph.node("wrist_driver").parameters
+    copied = sorted(set(DESCRIBED) & set(driver))
+    assert not copied, f"sim.yaml copies {copied} into the driver: they come from wrist.yaml"
+    assert driver["port"] == graph.node("wrist_sim").parameters["link_path"]
 
 
 @pytest.mark.timeout(300)

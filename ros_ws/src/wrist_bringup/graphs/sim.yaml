@@ -36,15 +36,8 @@ nodes:
       use_sim_time: $(var use_sim_time)
       autostart: true
       port: $(var port)
-      # The simulated rig's transmission (wrist_model config/wrist.yaml, motors section). zero_lengths are
-      # the tendon lengths of the model's equilibrium under the 2 N pretension; the sim logs these values at
-      # start and tests/test_sim_graph.py checks that they agree.
-      spool_radius: 0.008
-      microsteps_per_rev: 1600
-      zero_lengths: [0.0954049729, 0.0954049729, 0.0954049729, 0.0954049729]
-      zero_tension: 2.0
-      tendon_compliance: 0.000333333333
-      max_speed: 6.0
+      # Its mapping (spool, zero lengths, compliance, speed) it derives from the same wrist.yaml as the sim:
+      # the nominal description, whatever the sim's mismatch (tests/test_description_agreement.py).
       # The emulated Arduino answers from a thread of the sim process, which shares two cores with the whole
       # graph: give its replies more slack than the real board's before the link counts as lost (wall time:
       # the serial link is real even on the simulated rig; its watchdog and staleness run on sim time).
