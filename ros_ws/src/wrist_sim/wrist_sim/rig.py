@@ -94,9 +94,8 @@ class SimulatedRig:
                 f"motor_directions must be four values of +1 or -1, got {config.motor_directions}"
             )
         self.config = config
-        self.nominal_model = WristModel.from_yaml(
-            config.wrist_config
-        )  # the description; the driver's mapping
+        # The nominal wrist, as described: what the driver's mapping describes (driver_mapping).
+        self.nominal_model = WristModel.from_yaml(config.wrist_config)
         self.plant = WristPlant.from_yaml(config.wrist_config, mismatch=config.mismatch, dt=config.dt)
         if config.payload_mass:
             self.plant.model.set_payload(config.payload_mass)  # raises naming a bad mass
