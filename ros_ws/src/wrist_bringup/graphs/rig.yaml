@@ -1,8 +1,9 @@
 description: >
   The real rig: the Arduino Mega on a serial port, a camera driver publishing /camera/image_raw and
   /camera/camera_info (started separately, e.g. usb_cam or v4l2_camera), and this project's nodes on the
-  wall clock. Set the driver's port to the board's stable path under /dev/serial/by-id/ and its mapping
-  in wrist_driver's YAML. The driver starts unconfigured (autostart false): activate it deliberately.
+  wall clock. Every node reads the rig from wrist_model's config/wrist.yaml (the driver derives its mapping
+  from it); give the board's stable path under /dev/serial/by-id/ (port:=). The driver starts unconfigured
+  (autostart false): activate it deliberately.
   Under a namespace (namespace:=/left, with the camera driver's topics under it too) two rigs share a network.
 arguments:
   port:

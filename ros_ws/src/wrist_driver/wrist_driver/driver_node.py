@@ -787,10 +787,12 @@ def main(args=None) -> None:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except SHUTDOWN_ERRORS:
+    except Exception:
         if rclpy.ok():
             raise
-        # A callback in flight when SIGINT/SIGTERM shut the context down (e.g. a service answer): stopping.
+        # A callback in flight when SIGINT/SIGTERM shut the context down: stopping, not failing. Seen: rclpy's
+        # RCLError/InvalidHandle from a service answer, and a TypeError from deserialize_message when the
+        # KeyboardInterrupt landed inside it (publisher_gid's take).
     finally:
         if node is not None:
             node._close()

@@ -30,6 +30,7 @@ from aruco_tracker.layout import default_layout_path, load_layout
 from aruco_tracker.renderer import MarkerRenderer, RenderOptions
 from wrist_driver.device_model import DeviceConfig
 from wrist_driver.emulator import DeviceEmulator
+from wrist_model.description import WristDescription
 from wrist_model.plant import WristPlant
 from wrist_model.transmission import rig_transmission
 from wrist_model.wrist import WristModel
@@ -102,12 +103,17 @@ class SimulatedRig:
         if config.command_latency < 0.0:
             raise ValueError(f"command_latency must be >= 0 s, got {config.command_latency}")
         self.steps = 0
-        self.device_config = DeviceConfig(watchdog_ms=round(config.firmware_watchdog * 1000))
+        # The emulated board and the rendered discs are the described wrist's (the driver reads the same).
+        description = WristDescription.load(config.wrist_config)
+        self.device_config = DeviceConfig(
+            watchdog_ms=round(config.firmware_watchdog * 1000),
+            microsteps_per_rev=description.microsteps_per_rev,
+        )
         self.emulator = DeviceEmulator(
             config.link_path, autostep=False, config=self.device_config, clock=lambda: self.time
         )
         self.emulator.target_delay = config.command_latency
-        layout = load_layout(config.layout_path or default_layout_path())
+        layout = load_layout(config.layout_path or default_layout_path(), description)
         self.renderer = MarkerRenderer(layout, options=RenderOptions(noise_sigma=config.noise_sigma))
         self.rng = np.random.default_rng(config.seed)
         self.directions = np.asarray(config.motor_directions, dtype=float)
