@@ -24,7 +24,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "controller_node = wrist_control.controller_node:main",
+            "controller_node = wrist_control.entry_points:controller_node",
             "wrist-tune = wrist_control.tuning:main",
         ],
     },

@@ -24,7 +24,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "driver_node = wrist_driver.driver_node:main",
+            "driver_node = wrist_driver.entry_points:driver_node",
         ],
     },
 )

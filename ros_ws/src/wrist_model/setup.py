@@ -21,7 +21,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "model_node = wrist_model.model_node:main",
+            "model_node = wrist_model.entry_points:model_node",
             "wrist-model = wrist_model.cli:main",
         ],
     },
