@@ -10,7 +10,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from . import compiled, se3
+from . import compiled, kernels_arrays, se3
 from .basis import StrainBasis
 from .dynamics import Dynamics, coriolis_matrix, generalized_force, kinetic_energy, mass_matrix
 from .kinematics import _MAGNUS_C, _ZANNA, Kinematics, RodGrid, forward_kinematics, jacobian_dot
@@ -30,6 +30,18 @@ def _evaluate(value: Property, s: np.ndarray, name: str, pair: bool = False) -> 
     if not np.all(np.isfinite(out)) or np.any(out < 0.0):
         raise ValueError(f"section property {name} must be finite and >= 0, got {value}")
     return out
+
+
+def _ready(array, length: int) -> bool:
+    """Whether ``array`` is already what the kernels take: a finite, C-contiguous, writeable float64 vector
+    of ``length`` (a NaN or inf makes the sum non-finite)."""
+    return (
+        type(array) is np.ndarray
+        and array.dtype == np.float64
+        and array.shape == (length,)
+        and array.flags.carray
+        and bool(np.isfinite(array.sum()))
+    )
 
 
 class RodModel:
@@ -172,7 +184,15 @@ class RodModel:
         self.tendon_set = TendonSet(self.tendons, s[gauss], w_g, Phi_g, self.length)
         self._wrench_nodes = [grid.node_index(w.s) for w in self.wrenches]
         self._gauss_Phi, self._gauss_xi_star = Phi_g, grid.xi_star[gauss]
-        self._tables = compiled.tables() if compiled.AVAILABLE else None
+        self._kernel_arrays = kernels_arrays.pack(
+            grid=grid,
+            tendon_set=self.tendon_set,
+            massive=self.massive,
+            node_inertia=self.node_inertia,
+            gravity=self.gravity,
+            K=self.K,
+            D=self.D,
+        )
         self._workspace = (np.empty((grid.n_nodes, 4, 4)), np.empty((grid.n_nodes, 6, self.n_dof)))  # g, J
         self._built = True
         if self.use_compiled is None:
@@ -190,14 +210,8 @@ class RodModel:
         kernels are compiled and cached for (a strided or read-only view would compile a new
         specialisation, for seconds, in the middle of a run)."""
         self.ensure_built()
-        if (
-            type(q) is np.ndarray
-            and q.dtype == np.float64
-            and q.shape == (self.n_dof,)
-            and q.flags.carray
-            and np.isfinite(q.sum())
-        ):
-            return q  # the common case, checked cheaply (a NaN or inf makes the sum non-finite)
+        if _ready(q, self.n_dof):
+            return q  # the common case, checked cheaply
         q = np.array(q, dtype=float).reshape(-1)
         if q.shape != (self.n_dof,):
             raise ValueError(f"{name} must have length n_dof = {self.n_dof}, got {q.shape[0]}")
@@ -208,14 +222,7 @@ class RodModel:
     def check_tensions(self, tensions) -> np.ndarray:
         """``tensions`` as a finite, non-negative vector with one value per tendon (C-contiguous and
         writeable, as ``check_q``), or ValueError."""
-        if (
-            type(tensions) is np.ndarray
-            and tensions.dtype == np.float64
-            and tensions.shape == (self.n_tendons,)
-            and tensions.flags.carray
-            and np.isfinite(tensions.sum())
-            and (self.n_tendons == 0 or tensions.min() >= 0.0)
-        ):
+        if _ready(tensions, self.n_tendons) and (self.n_tendons == 0 or tensions.min() >= 0.0):
             return tensions
         tensions = np.array([] if tensions is None else tensions, dtype=float).reshape(-1)
         if tensions.shape != (self.n_tendons,):
@@ -242,19 +249,7 @@ class RodModel:
             g = np.empty((grid.n_nodes, 4, 4))
             J = np.empty((grid.n_nodes, 6, n))
             J_dot = np.empty((rates.shape[0], grid.n_nodes, 6, n))
-            compiled.kinematics(
-                q,
-                rates,
-                grid.h,
-                grid.Phi_zanna,
-                grid.xi_star_zanna,
-                _MAGNUS_C,
-                se3._SERIES_BELOW,
-                self._tables,
-                g,
-                J,
-                J_dot,
-            )
+            compiled.kinematics(q, rates, self._kernel_arrays, g, J, J_dot)
             return g, J, (J_dot if directions is not None else None)
         kin = forward_kinematics(grid, q)
         J_dot = jacobian_dot(grid, kin, directions) if directions is not None else None
@@ -288,9 +283,7 @@ class RodModel:
         ts = self.tendon_set
         if self.compiled_now():
             out = np.empty(ts.n)
-            compiled.tendon_lengths(
-                q, self._gauss_Phi, self._gauss_xi_star, ts.weights, ts.A, ts.d_prime, out
-            )
+            compiled.tendon_lengths(q, self._kernel_arrays, out)
             return out
         return ts.lengths(self.gauss_strain(q))
 
@@ -305,9 +298,15 @@ class RodModel:
 
     def external_force(self, g: np.ndarray, J: np.ndarray) -> np.ndarray:
         """F(q): gravity on the rod and bodies plus point wrenches (eq. 17), for node poses and Jacobians."""
-        F = generalized_force(J[self.massive], self.external_wrenches(g))
+        return self._add_point_wrenches(g, J, generalized_force(J[self.massive], self.external_wrenches(g)))
+
+    def _add_point_wrenches(
+        self, g: np.ndarray, J: np.ndarray, F: np.ndarray, sign: float = 1.0
+    ) -> np.ndarray:
+        """F ± Σ J(s_i)ᵀ W_i of the point wrenches (``loads.PointWrench.section_wrench``), in place: what the
+        compiled kernels leave out of F."""
         for wrench, node in zip(self.wrenches, self._wrench_nodes, strict=True):
-            F += J[node].T @ wrench.section_wrench(g[node])
+            F += sign * (J[node].T @ wrench.section_wrench(g[node]))
         return F
 
     def dynamics(self, q, qd=None, tensions=None) -> Dynamics:
@@ -334,33 +333,12 @@ class RodModel:
         )
 
     def _dynamics_compiled(self, q: np.ndarray, qd: np.ndarray, tensions: np.ndarray) -> Dynamics:
-        g, J, J_dot = self._poses_and_jacobians(q, qd[None])
-        n, ts = self.n_dof, self.tendon_set
+        n, n_nodes, n_tendons = self.n_dof, self.grid.n_nodes, self.n_tendons
+        g, J, J_dot = np.empty((n_nodes, 4, 4)), np.empty((n_nodes, 6, n)), np.empty((1, n_nodes, 6, n))
         M, C, F = np.empty((n, n)), np.empty((n, n)), np.empty(n)
-        B, lengths = np.empty((n, ts.n)), np.empty(ts.n)
-        compiled.assemble(
-            q,
-            qd,
-            J,
-            J_dot[0],
-            g,
-            self.massive,
-            self.node_inertia,
-            self.gravity,
-            self._gauss_Phi,
-            self._gauss_xi_star,
-            ts.weights,
-            ts.A,
-            ts.A_Phi,
-            ts.d_prime,
-            M,
-            C,
-            F,
-            B,
-            lengths,
-        )
-        for wrench, node in zip(self.wrenches, self._wrench_nodes, strict=True):
-            F += J[node].T @ wrench.section_wrench(g[node])
+        B, lengths = np.empty((n, n_tendons)), np.empty(n_tendons)
+        compiled.assemble(q, qd, self._kernel_arrays, g, J, J_dot, M, C, F, B, lengths)
+        self._add_point_wrenches(g, J, F)
         return Dynamics(M, C, self.K, self.D, B, F, lengths, g[-1].copy(), tensions)
 
     def inverse_dynamics(self, q, qd, qdd, tensions=None) -> np.ndarray:
@@ -369,29 +347,10 @@ class RodModel:
         return self.inverse_dynamics_unchecked(q, qd, qdd, self.check_tensions(tensions))
 
     def compiled_arguments(self) -> tuple:
-        """The model's constant arrays in the order the compiled kernels take them, then the g, J workspace."""
+        """What every compiled kernel takes after its state arguments: the model's constant arrays
+        (``kernels_arrays.pack``), then the g, J workspace the kernel fills."""
         self.ensure_built()
-        grid, ts = self.grid, self.tendon_set
-        return (
-            grid.h,
-            grid.Phi_zanna,
-            grid.xi_star_zanna,
-            _MAGNUS_C,
-            se3._SERIES_BELOW,
-            self._tables,
-            self.massive,
-            self.node_inertia,
-            self.gravity,
-            self._gauss_Phi,
-            self._gauss_xi_star,
-            ts.weights,
-            ts.A,
-            ts.A_Phi,
-            ts.d_prime,
-            self.K,
-            self.D,
-            *self._workspace,
-        )
+        return (self._kernel_arrays, *self._workspace)
 
     def inverse_dynamics_unchecked(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tensions: np.ndarray
@@ -404,9 +363,7 @@ class RodModel:
         out = np.empty(self.basis.n_dof)
         compiled.inverse_dynamics(q, qd, qdd, tensions, *self.compiled_arguments(), out)
         g, J = self._workspace  # the kernel left the poses and Jacobians of this q there
-        for wrench, node in zip(self.wrenches, self._wrench_nodes, strict=True):
-            out -= J[node].T @ wrench.section_wrench(g[node])
-        return out
+        return self._add_point_wrenches(g, J, out, -1.0)
 
     def energy(self, q, qd) -> float:
         """Total mechanical energy ½q̇ᵀMq̇ + ½qᵀKq − Σ m g·p_com (J); constant without damping and actuation."""

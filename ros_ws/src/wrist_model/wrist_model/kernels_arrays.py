@@ -1,0 +1,81 @@
+"""The constant arrays of a model as the numba kernels take them: one ``RodArrays``, built once per model.
+
+A model hands the kernels all its constant arrays (grid, inertia, Gauss points, tendons, K, D) as one
+argument, built by keyword here and read by field name in the kernels (``rod.h``, ``rod.K``), so no list of
+twenty positional arguments has to be kept in the same order in two places.
+
+It crosses into numba as a plain tuple (``pack``) and becomes a ``RodArrays`` again on the kernel's first
+line (``RodArrays(*packed)``, free at run time): numba types a plain tuple of arrays in C but a namedtuple
+in Python, about 1 µs more per call on the integrator's hot path. This module imports no numba, so the
+numpy path can build it too.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from . import se3
+from .kinematics import _MAGNUS_C
+
+CoefficientTable = tuple[np.ndarray, np.ndarray, np.ndarray]  # (closed, series, powers) of se3
+
+
+class RodArrays(NamedTuple):
+    """A model's constant arrays (K intervals, N = K + 1 nodes, G Gauss points, nt tendons, n DOF)."""
+
+    h: np.ndarray  # (K,) interval lengths, m
+    Phi_zanna: np.ndarray  # (K, 2, 6, n) the strain basis Φ at the two Zanna points of each interval
+    xi_star_zanna: np.ndarray  # (K, 2, 6) the reference strain ε* there
+    magnus_c: float  # √3/12, the coefficient of the commutator in the 4th-order Magnus step
+    series_below: float  # rad: se3's switch from the Taylor series to the closed forms
+    exp: CoefficientTable  # a, b, c of exp(Ω̂) (se3._EXP)
+    tan: CoefficientTable  # t₁..t₄ of the tangent operator T(Ω) (se3._TAN)
+    rate: CoefficientTable  # t_k'(θ)/θ, for Ṫ (se3._TAN_RATE)
+    massive: np.ndarray  # (nm,) indices of the nodes with inertia
+    node_inertia: np.ndarray  # (nm, 6, 6) their lumped spatial inertia, kg and kg·m² (rod and bodies)
+    gravity: np.ndarray  # (3,) m/s² in the base frame
+    Phi_g: np.ndarray  # (G, 6, n) Φ at the Gauss points
+    xi_g: np.ndarray  # (G, 6) ε* at the Gauss points
+    w_g: np.ndarray  # (G,) Gauss weights, m
+    A_t: np.ndarray  # (nt, G, 3, 6) A = [−d̂, I₃] of each tendon: its tangent is u = A ε + d′
+    A_Phi: np.ndarray  # (nt, G, 3, n) A Φ
+    d_prime: np.ndarray  # (nt, G, 3) d′(X), 1 (m/m)
+    K: np.ndarray  # (n, n) stiffness, generalised units
+    D: np.ndarray  # (n, n) damping, = t_d K
+
+
+def coefficient_table(table) -> CoefficientTable:
+    """One of se3's coefficient tables as the kernels evaluate it (``kernels_se3.coefficients``)."""
+    return (np.ascontiguousarray(table.closed), np.ascontiguousarray(table.series), table.powers.copy())
+
+
+def pack(*, grid, tendon_set, massive, node_inertia, gravity, K, D) -> tuple:
+    """The plain tuple the kernels take, from a ``kinematics.RodGrid``, a ``tendons.TendonSet`` on its
+    Gauss points and the model's lumped inertia, gravity, K and D (keywords only). Every array C-contiguous,
+    the one layout the kernels are compiled for (another would compile a new specialisation, for seconds,
+    at run time)."""
+    gauss = grid.gauss
+    arrays = RodArrays(
+        h=grid.h,
+        Phi_zanna=grid.Phi_zanna,
+        xi_star_zanna=grid.xi_star_zanna,
+        magnus_c=float(_MAGNUS_C),
+        series_below=float(se3._SERIES_BELOW),
+        exp=coefficient_table(se3._EXP),
+        tan=coefficient_table(se3._TAN),
+        rate=coefficient_table(se3._TAN_RATE),
+        massive=massive,
+        node_inertia=node_inertia,
+        gravity=gravity,
+        Phi_g=grid.Phi[gauss],
+        xi_g=grid.xi_star[gauss],
+        w_g=tendon_set.weights,
+        A_t=tendon_set.A,
+        A_Phi=tendon_set.A_Phi,
+        d_prime=tendon_set.d_prime,
+        K=K,
+        D=D,
+    )
+    return tuple(np.ascontiguousarray(value) if isinstance(value, np.ndarray) else value for value in arrays)
