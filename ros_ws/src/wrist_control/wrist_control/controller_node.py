@@ -23,10 +23,10 @@ from trajectory_msgs.msg import JointTrajectory
 
 from wrist_control.loop import ControlLoop
 from wrist_control.reference import ReferenceError, SampledReference
-from wrist_control.ros_parameters import declare, package_defaults
-from wrist_control.settings import SPECS
+from wrist_control.settings import RULES, SPECS
 from wrist_control.trajectories import JOINT_NAMES
 from wrist_interfaces.msg import ControllerState, ModelEstimate, TendonCommand
+from wrist_parameters.ros import declare, package_defaults
 
 
 class ControllerNode(Node):
@@ -34,14 +34,18 @@ class ControllerNode(Node):
         super().__init__("wrist_controller")
         from wrist_model.wrist import WristModel
 
+        # A change is checked whole (the specs, RULES, then check_law), then swapped in by the loop itself:
+        # ControlLoop.configure builds the new law first and raises before it changes anything.
         self.parameters = declare(
             self,
             SPECS,
             package_defaults("wrist_control", "wrist_controller", SPECS),
-            on_changes=self.on_parameter_changes,
+            rules=RULES,
+            build=self.check_law,
+            apply=lambda candidate: self.loop.configure(candidate["mode"], candidate),
         )
         self.model = WristModel.from_yaml(self.parameters["wrist_config"] or None)
-        self.loop = ControlLoop(self.model, self.parameters["mode"], self.parameters)
+        self.loop = ControlLoop(self.model, self.parameters["mode"], self.check_law(dict(self.parameters)))
         self.tendon_names = [self.model.tendons[i].name for i in self.model.motor_tendons]
         self.counters = {
             "references_accepted": 0,
@@ -104,12 +108,18 @@ class ControllerNode(Node):
             "holding the next measured pose until a new /wrist/reference"
         )
 
-    def on_parameter_changes(self, changes: dict) -> None:
-        """New values at run time: the law is rebuilt with them first and swapped in only if that works (a
-        ValueError, e.g. min_tension above max_tension, refuses them all and leaves the running law as it is)."""
-        candidate = {**self.parameters, **changes}
-        self.loop.configure(candidate["mode"], candidate)
-        self.parameters = candidate
+    def check_law(self, candidate: dict) -> dict:
+        """``candidate`` if the wrist's motors can give its tensions, else ValueError naming both sides."""
+        motors = self.model.config["motors"]
+        stall = float(motors["max_torque"]) / float(motors["spool_radius"])
+        if candidate["max_tension"] > stall:
+            wrist = candidate["wrist_config"] or "wrist_model's config/wrist.yaml"
+            raise ValueError(
+                f"max_tension ({candidate['max_tension']} N) must be at most the stall tension of the motors "
+                f"of wrist_config ({wrist}: motors.max_torque / motors.spool_radius = {stall:.2f} N); the driver "
+                "refuses every command beyond it"
+            )
+        return candidate
 
     def refuse(self, counter: str, reason: str) -> None:
         self.counters[counter] += 1
@@ -301,7 +311,11 @@ def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = None
     try:
-        node = ControllerNode()
+        try:
+            node = ControllerNode()
+        except ValueError as error:  # a parameter or a wrist_config it cannot start with: say why, exit 1
+            rclpy.logging.get_logger("wrist_controller").fatal(f"cannot start: {error}")
+            raise SystemExit(1) from None
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -1,14 +1,16 @@
-"""The controller node's parameters (ROS-free): the specs, and where their defaults live.
+"""The controller node's parameters (ROS-free): the specs, the rules between them, and where their defaults
+live.
 
-The node declares these; the tuning tool and the benchmarks read the same YAML through them.
+The node declares these (wrist_parameters); the tuning tool and the benchmarks read the same YAML through them.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from wrist_parameters.specs import ParameterSpec, ordered
+
 from .loop import MODES
-from .parameters import ParameterSpec
 
 GAINS = {"minimum": 0.0, "maximum": 1e6, "length": 2}
 SPECS = (
@@ -92,6 +94,9 @@ SPECS = (
         unit="s",
     ),
 )
+
+#: What must hold between them (a change that breaks one is refused with its reason, nothing changes).
+RULES = (ordered("min_tension", "max_tension", unit="N"),)
 
 
 def default_params_path() -> Path:
