@@ -12,7 +12,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>wrist_model</exec_depend>
-  <exec_depend>wrist_control</exec_depend>
+  <exec_depend>wrist_parameters</exec_depend>
   <exec_depend>wrist_driver</exec_depend>
   <exec_depend>aruco_tracker</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from wrist_control.parameters import load_defaults
+from wrist_parameters.specs import load_defaults
 from wrist_sim.parameters import SPECS
 
 PACKAGE_YAML = Path(__file__).parents[1] / "config" / "wrist_sim.yaml"

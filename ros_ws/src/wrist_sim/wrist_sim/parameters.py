@@ -1,8 +1,9 @@
-"""The sim node's parameters: names, meanings, ranges (the defaults live in config/wrist_sim.yaml)."""
+"""The sim node's parameters: names, meanings, ranges, the rules between them (the defaults live in
+config/wrist_sim.yaml)."""
 
 from __future__ import annotations
 
-from wrist_control.parameters import ParameterSpec
+from wrist_parameters.specs import ParameterSpec, ordered
 
 SPECS = (
     ParameterSpec(
@@ -143,4 +144,12 @@ SPECS = (
         unit="s",
         read_only=True,
     ),
+)
+
+#: What must hold between them. A wait re-sends what may have been lost every resend_period until its
+#: deadline: with a period as long as the deadline nothing is ever re-sent, and one lost /clock or frame
+#: holds the rig until the deadline (at start, where the wait is retried, for good).
+RULES = (
+    ordered("resend_period", "lockstep_timeout", unit="s"),
+    ordered("resend_period", "startup_timeout", unit="s"),
 )

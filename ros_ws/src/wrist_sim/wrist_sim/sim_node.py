@@ -33,11 +33,11 @@ from std_srvs.srv import SetBool
 
 from aruco_tracker.camera_info import camera_info_fields
 from aruco_tracker.image_conversion import array_to_image
-from wrist_control.ros_parameters import declare, package_defaults
 from wrist_interfaces.msg import ArucoMarkers, ControllerState
 from wrist_model.description import JOINT_NAMES
+from wrist_parameters.ros import declare, package_defaults
 from wrist_sim.lockstep import LockstepMonitor, LoopTiming, Schedule
-from wrist_sim.parameters import SPECS
+from wrist_sim.parameters import RULES, SPECS
 from wrist_sim.rig import PortInUseError, RigConfig, SimulatedRig
 from wrist_sim.sim_clock import SimClock
 
@@ -67,8 +67,14 @@ def _stamp(nanoseconds: int):
 class SimNode(Node):
     def __init__(self) -> None:
         super().__init__("wrist_sim")
+        # Only the pacing and the lockstep's deadlines change at run time (the rest is read-only): checked
+        # whole against the specs and RULES, then applied at once (apply_pacing).
         self.parameters = p = declare(
-            self, SPECS, package_defaults("wrist_sim", "wrist_sim", SPECS), on_change=self.on_parameter_change
+            self,
+            SPECS,
+            package_defaults("wrist_sim", "wrist_sim", SPECS),
+            rules=RULES,
+            apply=self.apply_pacing,
         )
         self.timing = LoopTiming(
             step=p["step"],
@@ -170,10 +176,14 @@ class SimNode(Node):
         )
 
     # -- parameters and services ----------------------------------------------------------------------
-    def on_parameter_change(self, name: str, value) -> None:
-        if name == "real_time_factor":
-            self.clock_state.real_time_factor = value
+    def apply_pacing(self, candidate: dict) -> None:
+        """Put an accepted batch in force (startup_timeout is read at each wait of the start)."""
+        if candidate["real_time_factor"] != self.clock_state.real_time_factor:
+            self.clock_state.real_time_factor = candidate["real_time_factor"]
             self.clock_state.restart_pacing()
+        # Read by the rig's thread at each wait: plain attribute stores, each one whole.
+        self.monitor.timeout = candidate["lockstep_timeout"]
+        self.monitor.resend_period = candidate["resend_period"]
 
     def on_pause(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
         """Pause (true) or run (false). A pause takes effect at the next step boundary: until it has, the
@@ -229,7 +239,6 @@ class SimNode(Node):
     def wait_for_the_loop(self) -> None:
         """Hold the clock at 0 until the driver has enabled the motors and the tracker and controller are up."""
         emulator = self.rig.emulator
-        timeout = self.parameters["startup_timeout"]
         checks = (
             ("driver", "enable the motors of the emulated Arduino", lambda: emulator.enabled, None),
             (
@@ -267,6 +276,7 @@ class SimNode(Node):
         for role, what, done, topic in checks:
             while not self._stop.is_set():
                 who = (lambda t=topic, r=role: self._publishers_of(t, r)) if topic else None
+                timeout = self.parameters["startup_timeout"]
                 if self.monitor.wait(role, what, done, resend=self.publish_clock, timeout=timeout, who=who):
                     break
         # The rig sees every endpoint; give the others a moment to finish discovering each other too (a
@@ -475,6 +485,8 @@ class SimNode(Node):
             "phase": self.phase,
             "lockstep": str(self.parameters["lockstep"]),
             "real_time_factor_target": f"{self.clock_state.real_time_factor:g}",
+            "lockstep_timeout_s": f"{monitor.timeout:g}",
+            "resend_period_s": f"{monitor.resend_period:g}",
             "port": self.rig.port,
             "firmware_handshaken": str(emulator.handshaken),
             "motors_enabled": str(emulator.enabled),
@@ -513,7 +525,11 @@ def main(args: list[str] | None = None) -> None:
     executor = SingleThreadedExecutor()
     failed = False
     try:
-        node = SimNode()
+        try:
+            node = SimNode()
+        except ValueError as error:  # parameters it cannot start with (RULES, the loop's timing): say why
+            rclpy.logging.get_logger("wrist_sim").fatal(f"cannot start: {error}")
+            raise SystemExit(1) from None
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
