@@ -33,10 +33,8 @@ from collections import deque
 import cv2
 import numpy as np
 import rclpy
-import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -58,6 +56,8 @@ from aruco_tracker.layout import LayoutError, default_layout_path, load_layout
 from aruco_tracker.tracker import FilterSettings, WristTracker
 from wrist_interfaces.msg import ArucoMarkers
 from wrist_model.description import JOINT_NAMES, WristDescription
+from wrist_parameters.ros import declare
+from wrist_parameters.specs import ParameterSpec, load_defaults, ordered
 
 NODE_NAME = "aruco_tracker"
 #: image_transport's transports the node can subscribe with (the parameter's name and values are
@@ -66,111 +66,161 @@ IMAGE_TRANSPORTS = ("raw", "compressed")
 
 
 def _installed_defaults() -> dict:
-    """The ros__parameters of the package's config/aruco_tracker.yaml (installed share copy, else source)."""
-    path = default_layout_path().parent / "aruco_tracker.yaml"
-    with open(path, encoding="utf-8") as stream:
-        return yaml.safe_load(stream)[NODE_NAME]["ros__parameters"]
+    """The package's config/aruco_tracker.yaml (installed share copy, else source), checked against SPECS."""
+    return load_defaults(default_layout_path().parent / "aruco_tracker.yaml", NODE_NAME, SPECS)
 
 
-def _descriptor(
-    description: str, floating=None, integer=None, read_only: bool = False, constraints: str = ""
-) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(
-        description=description, read_only=read_only, additional_constraints=constraints
-    )
-    if floating is not None:
-        descriptor.floating_point_range = [
-            FloatingPointRange(from_value=floating[0], to_value=floating[1], step=0.0)
-        ]
-    if integer is not None:
-        descriptor.integer_range = [IntegerRange(from_value=integer[0], to_value=integer[1], step=1)]
-    return descriptor
+def _transport_supported(values) -> str | None:
+    transport = values["image_transport"]
+    if transport in IMAGE_TRANSPORTS:
+        return None
+    return f"image_transport '{transport}' is not supported; expected one of {', '.join(IMAGE_TRANSPORTS)}"
 
 
-PARAMETERS = {
-    "image_transport": _descriptor(
+SPECS = (
+    ParameterSpec(
+        "image_transport",
         "subscribe to camera/image_raw (raw: sensor_msgs/Image) or to camera/image_raw/compressed "
         "(compressed: sensor_msgs/CompressedImage, JPEG or PNG, decoded with OpenCV); read-only: set at start",
+        kind="string",
         read_only=True,
         constraints=f"one of {', '.join(IMAGE_TRANSPORTS)}",
     ),
-    "layout_file": _descriptor("marker layout YAML; empty for the package's config/marker_layout.yaml"),
-    "wrist_config": _descriptor(
+    ParameterSpec(
+        "layout_file", "marker layout YAML; empty for the package's config/marker_layout.yaml", kind="string"
+    ),
+    ParameterSpec(
+        "wrist_config",
         "wrist description YAML (wrist_model's format: the discs the markers sit on); empty for wrist_model's "
         "config/wrist.yaml, the one the controller and the driver read too",
+        kind="string",
     ),
-    "image_is_rectified": _descriptor("image already rectified: use camera_info.p and no distortion"),
-    "corner_refinement": _descriptor(f"corner refinement, one of {sorted(CORNER_REFINEMENT)}"),
-    "corner_refinement_window": _descriptor(
-        "half window of OpenCV sub-pixel refinement (px)", integer=(1, 20)
+    ParameterSpec(
+        "image_is_rectified", "image already rectified: use camera_info.p and no distortion", kind="bool"
     ),
-    "adaptive_threshold_window_min": _descriptor("OpenCV adaptiveThreshWinSizeMin (px)", integer=(3, 99)),
-    "adaptive_threshold_window_max": _descriptor("OpenCV adaptiveThreshWinSizeMax (px)", integer=(3, 199)),
-    "adaptive_threshold_window_step": _descriptor("OpenCV adaptiveThreshWinSizeStep (px)", integer=(1, 100)),
-    "min_marker_perimeter_rate": _descriptor(
-        "smallest marker perimeter / larger image side", floating=(0.001, 1.0)
+    # Checked by the detector's settings (detection.validate_settings), which name the choices.
+    ParameterSpec(
+        "corner_refinement", f"corner refinement, one of {sorted(CORNER_REFINEMENT)}", kind="string"
     ),
-    "acceleration_density": _descriptor(
-        "Kalman white-acceleration density q (rad^2/s^3)", floating=(1e-6, 1e4)
+    ParameterSpec(
+        "corner_refinement_window",
+        "half window of OpenCV sub-pixel refinement (px)",
+        kind="int",
+        minimum=1,
+        maximum=20,
     ),
-    "measurement_std": _descriptor("Kalman one-frame angle noise sigma (rad)", floating=(1e-6, 0.5)),
-    "max_gap": _descriptor(
-        "gap without both bodies after which the filter restarts (s)", floating=(0.0, 60.0)
+    ParameterSpec(
+        "adaptive_threshold_window_min",
+        "OpenCV adaptiveThreshWinSizeMin (px)",
+        kind="int",
+        minimum=3,
+        maximum=99,
     ),
-    "lost_warn_after": _descriptor(
-        "time without both bodies before diagnostics turn WARN (s)", floating=(0.0, 60.0)
+    ParameterSpec(
+        "adaptive_threshold_window_max",
+        "OpenCV adaptiveThreshWinSizeMax (px)",
+        kind="int",
+        minimum=3,
+        maximum=199,
     ),
-    "diagnostics_period": _descriptor("diagnostics publishing period (s)", floating=(0.05, 1.0)),
-    "image_timeout": _descriptor(
+    ParameterSpec(
+        "adaptive_threshold_window_step",
+        "OpenCV adaptiveThreshWinSizeStep (px)",
+        kind="int",
+        minimum=1,
+        maximum=100,
+    ),
+    ParameterSpec(
+        "min_marker_perimeter_rate",
+        "smallest marker perimeter / larger image side",
+        minimum=0.001,
+        maximum=1.0,
+    ),
+    ParameterSpec(
+        "acceleration_density", "Kalman white-acceleration density q (rad^2/s^3)", minimum=1e-6, maximum=1e4
+    ),
+    ParameterSpec("measurement_std", "Kalman one-frame angle noise sigma (rad)", minimum=1e-6, maximum=0.5),
+    ParameterSpec(
+        "max_gap", "gap without both bodies after which the filter restarts (s)", minimum=0.0, maximum=60.0
+    ),
+    ParameterSpec(
+        "lost_warn_after",
+        "time without both bodies before diagnostics turn WARN (s)",
+        minimum=0.0,
+        maximum=60.0,
+    ),
+    ParameterSpec("diagnostics_period", "diagnostics publishing period (s)", minimum=0.05, maximum=1.0),
+    ParameterSpec(
+        "image_timeout",
         "once images have come, this long without one (steady time, s) is an ERROR on /diagnostics, "
         "reported at once: the camera (or, under sim time, the simulator) has stopped",
-        floating=(0.05, 60.0),
+        minimum=0.05,
+        maximum=60.0,
     ),
-    "max_principal_point_offset": _descriptor(
+    ParameterSpec(
+        "max_principal_point_offset",
         "camera_info refused if K's principal point is farther than this fraction of the width (height) "
         "from the image's centre (intrinsics of another image size)",
-        floating=(0.01, 1.0),
+        minimum=0.01,
+        maximum=1.0,
     ),
-    "max_reprojection_error": _descriptor(
+    ParameterSpec(
+        "max_reprojection_error",
         "a body fit is rejected beyond this reprojection error (px; weighted RMS over its markers' corners, "
         "corrected for the 6 fitted pose parameters)",
-        floating=(0.01, 100.0),
+        minimum=0.01,
+        maximum=100.0,
     ),
-    "wrist_limit": _descriptor(
+    ParameterSpec(
+        "wrist_limit",
         "the wrist's range of flexion and deviation (rad; wrist_control's reference limit)",
-        floating=(0.01, 3.1416),
+        minimum=0.01,
+        maximum=3.1416,
     ),
-    "range_margin": _descriptor(
-        "angles up to wrist_limit + range_margin are accepted, beyond rejected (rad)", floating=(0.0, 3.1416)
+    ParameterSpec(
+        "range_margin",
+        "angles up to wrist_limit + range_margin are accepted, beyond rejected (rad)",
+        minimum=0.0,
+        maximum=3.1416,
     ),
-    "max_torsion": _descriptor(
-        "a measurement with |torsion| beyond this is rejected (rad)", floating=(0.001, 3.1416)
+    ParameterSpec(
+        "max_torsion",
+        "a measurement with |torsion| beyond this is rejected (rad)",
+        minimum=0.001,
+        maximum=3.1416,
     ),
-    "max_wrist_rate": _descriptor(
+    ParameterSpec(
+        "max_wrist_rate",
         "fastest wrist rotation: a turn beyond max_wrist_rate * dt + jump_tolerance since the last accepted "
         "pose is rejected (rad/s)",
-        floating=(0.01, 1000.0),
+        minimum=0.01,
+        maximum=1000.0,
     ),
-    "jump_tolerance": _descriptor(
-        "turn allowed on top of max_wrist_rate * dt (rad; measurement noise)", floating=(0.0, 3.1416)
+    ParameterSpec(
+        "jump_tolerance",
+        "turn allowed on top of max_wrist_rate * dt (rad; measurement noise)",
+        minimum=0.0,
+        maximum=3.1416,
     ),
-}
+)
+#: What must hold between them (image_transport's choice is checked at start: it is read-only).
+RULES = (
+    _transport_supported,
+    ordered("adaptive_threshold_window_min", "adaptive_threshold_window_max", strict=False, unit="px"),
+)
 
 
 class TrackerNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        defaults = _installed_defaults()
-        for name, descriptor in PARAMETERS.items():
-            self.declare_parameter(name, defaults[name], descriptor)
-        self._values = {name: self.get_parameter(name).value for name in PARAMETERS}
-        transport = self._values["image_transport"]
-        if transport not in IMAGE_TRANSPORTS:
-            raise ValueError(
-                f"image_transport '{transport}' is not supported; expected one of {', '.join(IMAGE_TRANSPORTS)}"
-            )
-        self.tracker = self._build_tracker(self._values)  # raises with a clear reason on a bad layout/setting
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        # A change is checked whole (SPECS, RULES), a new tracker built from it, and only then swapped in.
+        self.parameters = declare(
+            self, SPECS, _installed_defaults(), rules=RULES, build=self._build, apply=self._apply
+        )
+        transport = self.parameters["image_transport"]
+        self.tracker = self._build_tracker(
+            self.parameters
+        )  # raises with a clear reason on a bad layout/setting
 
         self.camera = None
         self.counts = {
@@ -217,7 +267,7 @@ class TrackerNode(Node):
         self.image_topic = subscription.topic_name  # fully qualified, as logged and on /diagnostics
         # On the steady clock: under use_sim_time a stopped /clock must still show on /diagnostics.
         self.diagnostics_timer = self.create_timer(
-            self._values["diagnostics_period"],
+            self.parameters["diagnostics_period"],
             self._publish_diagnostics,
             clock=Clock(clock_type=ClockType.STEADY_TIME),
         )
@@ -257,33 +307,29 @@ class TrackerNode(Node):
         )
         return WristTracker(layout, detector, filtering, gates, values["max_principal_point_offset"])
 
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        values = dict(self._values)
-        for parameter in parameters:
-            if parameter.name in values:
-                values[parameter.name] = parameter.value
+    def _build(self, values: dict) -> tuple[dict, WristTracker]:
         try:
-            tracker = self._build_tracker(values)
-        except (LayoutError, ValueError, TypeError) as error:
-            return SetParametersResult(successful=False, reason=str(error))
-        period_changed = values["diagnostics_period"] != self._values["diagnostics_period"]
-        self._values, self.tracker = values, tracker
-        if period_changed:
+            return values, self._build_tracker(values)
+        except TypeError as error:  # a setting of the wrong type deep in OpenCV's parameters
+            raise ValueError(str(error)) from None
+
+    def _apply(self, built: tuple[dict, WristTracker]) -> None:
+        values, self.tracker = built
+        if values["diagnostics_period"] != self.parameters["diagnostics_period"]:
             self.destroy_timer(self.diagnostics_timer)
             self.diagnostics_timer = self.create_timer(
                 values["diagnostics_period"],
                 self._publish_diagnostics,
                 clock=Clock(clock_type=ClockType.STEADY_TIME),
             )
-        return SetParametersResult(successful=True)
 
     # -- callbacks ----------------------------------------------------------------------------------------
     def _on_camera_info(self, info: CameraInfo) -> None:
         try:
             self.camera = camera_model_from_info(
                 info,
-                rectified=self._values["image_is_rectified"],
-                max_principal_point_offset=self._values["max_principal_point_offset"],
+                rectified=self.parameters["image_is_rectified"],
+                max_principal_point_offset=self.parameters["max_principal_point_offset"],
             )
         except CameraInfoError as error:
             # the camera's model is no longer known: no tracking with an older one until a valid one comes
@@ -295,7 +341,7 @@ class TrackerNode(Node):
         if self.last_image_steady is None:
             return None
         silent = time.monotonic() - self.last_image_steady
-        return silent if silent > self._values["image_timeout"] else None
+        return silent if silent > self.parameters["image_timeout"] else None
 
     def _watch_images(self) -> None:
         silent = self._images_silent_for()
@@ -467,7 +513,7 @@ class TrackerNode(Node):
             status.level, status.message = DiagnosticStatus.ERROR, self.camera_mismatch
         elif self.counts["frames"] == 0:
             status.level, status.message = DiagnosticStatus.WARN, f"no images on {self.image_topic} yet"
-        elif lost_for is None or lost_for > self._values["lost_warn_after"]:
+        elif lost_for is None or lost_for > self.parameters["lost_warn_after"]:
             status.level = DiagnosticStatus.WARN
             if last is not None and last.rejection is not None:
                 status.message = f"fit rejected ({last.rejection}): no wrist angles published"
