@@ -41,14 +41,13 @@ port and exits 0.
 from __future__ import annotations
 
 import contextlib
+import math
 import threading
 import time
 
 import rclpy
-import yaml
 from ament_index_python.packages import get_package_share_directory
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException
@@ -80,8 +79,10 @@ from wrist_driver.peers import ClockWatch, CommanderWatch
 from wrist_driver.publisher_gid import PublisherAwareExecutor, gid_text, mark, taker
 from wrist_driver.stepper import MOTION_LEAD_MS
 from wrist_driver.supervision import CommandWatchdog, RateLimiter, SourceArbiter
-from wrist_driver.wrist_description import DescribedMapping
+from wrist_driver.wrist_description import DESCRIBED, DescribedMapping
 from wrist_interfaces.msg import TendonCommand
+from wrist_parameters.ros import declare, declare_specs
+from wrist_parameters.specs import ParameterSpec, load_defaults, ordered
 
 NODE_NAME = "wrist_driver"
 # Relative: they resolve under the node's namespace (and remappings). The node's graph queries use the
@@ -99,89 +100,123 @@ SHUTDOWN_ERRORS = (_rclpy.RCLError, InvalidHandle)
 
 
 def installed_defaults() -> dict:
-    """The ros__parameters of the installed config/wrist_driver.yaml (without the described parameters:
-    their defaults come from the wrist description, wrist_driver.wrist_description)."""
+    """The ros__parameters of the installed config/wrist_driver.yaml, checked against SPECS (without the
+    described parameters: their defaults come from the wrist description, wrist_driver.wrist_description)."""
     path = f"{get_package_share_directory('wrist_driver')}/config/wrist_driver.yaml"
-    with open(path, encoding="utf-8") as stream:
-        return yaml.safe_load(stream)[NODE_NAME]["ros__parameters"]
+    return load_defaults(path, NODE_NAME, [spec for spec in SPECS if spec.name not in DESCRIBED])
 
 
-def _descriptor(description: str, floating=None, integer=None, read_only=False) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
-    if floating is not None:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
-    if integer is not None:
-        descriptor.integer_range = [IntegerRange(from_value=integer[0], to_value=integer[1], step=1)]
-    return descriptor
+def _spec(name: str, description: str, kind: str = "float", bounds=None, read_only=False) -> ParameterSpec:
+    low, high = bounds if bounds is not None else (-math.inf, math.inf)
+    return ParameterSpec(name, description, kind=kind, minimum=low, maximum=high, read_only=read_only)
 
 
-STARTUP = {
-    "autostart": _descriptor("configure and activate at start (default false: rig safety)"),
-    "diagnostics_period": _descriptor("/diagnostics period (s)", floating=(0.05, 1.0)),
-    "wrist_config": _descriptor(
+# When each is read: [start-up] once at start (refused at run time: restart the node), [configure] at the
+# configure transition (refused while configured), the rest whenever it is used.
+STARTUP = (
+    _spec("autostart", "configure and activate at start (default false: rig safety)", kind="bool"),
+    _spec("diagnostics_period", "/diagnostics period (s)", bounds=(0.05, 1.0)),
+    _spec(
+        "wrist_config",
         "wrist description YAML the mapping defaults are derived from; empty = wrist_model's config/wrist.yaml",
+        kind="string",
         read_only=True,
     ),
-}
-CONFIGURE = {
-    "port": _descriptor(
-        "serial device; prefer /dev/serial/by-id/... (reopened by name after re-enumeration)"
+)
+CONFIGURE = (
+    _spec(
+        "port",
+        "serial device; prefer /dev/serial/by-id/... (reopened by name after re-enumeration)",
+        "string",
     ),
-    "baud_rate": _descriptor("serial baud rate (must match the firmware)", integer=(1200, 2_000_000)),
-    "reply_timeout": _descriptor("wait for one reply before retrying (s)", floating=(0.001, 2.0)),
-    "max_retries": _descriptor("retransmissions before the link counts as lost", integer=(0, 20)),
-    "handshake_timeout": _descriptor("how long configure keeps sending HELLO (s)", floating=(0.1, 30.0)),
-    "reconnect_period": _descriptor("pause between reconnection attempts (s)", floating=(0.01, 30.0)),
-    "status_period": _descriptor("status poll and /wrist/motor_state period (s)", floating=(0.002, 0.1)),
-    "heartbeat_period": _descriptor(
-        "heartbeat period when idle (s); below the watchdog", floating=(0.005, 0.15)
+    _spec("baud_rate", "serial baud rate (must match the firmware)", "int", (1200, 2_000_000)),
+    _spec("reply_timeout", "wait for one reply before retrying (s)", bounds=(0.001, 2.0)),
+    _spec("max_retries", "retransmissions before the link counts as lost", "int", (0, 20)),
+    _spec("handshake_timeout", "how long configure keeps sending HELLO (s)", bounds=(0.1, 30.0)),
+    _spec("reconnect_period", "pause between reconnection attempts (s)", bounds=(0.01, 30.0)),
+    _spec("status_period", "status poll and /wrist/motor_state period (s)", bounds=(0.002, 0.1)),
+    _spec("heartbeat_period", "heartbeat period when idle (s); below the watchdog", bounds=(0.005, 0.15)),
+    _spec(
+        "restore_positions_after_reset",
+        "after a reconnect, carry on with the step counts of the same device boot (never of another boot)",
+        "bool",
     ),
-    "restore_positions_after_reset": _descriptor(
-        "after a reconnect, carry on with the step counts of the same device boot (never of another boot)"
+    _spec("motor_tendons", "tendon number (1..5) driven by each motor", "int_array"),
+    _spec("spool_radius", "spool radius (m)", bounds=(1e-4, 0.1)),
+    _spec("microsteps_per_rev", "microsteps per shaft revolution", "int", (1, 256_000)),
+    _spec("motor_directions", "+1 if positive steps reel the tendon in, else -1, per motor", "int_array"),
+    _spec("zero_offset_steps", "step count at each motor's zero", "int_array"),
+    _spec("zero_lengths", "tendon length at the zero (m), per motor", "float_array"),
+    _spec("zero_tension", "tendon tension at the zero (N)", bounds=(0.0, 1000.0)),
+    _spec("tendon_compliance", "tendon stretch per newton (m/N)", bounds=(0.0, 1.0)),
+    _spec("travel_min", "lowest spool angle (rad)", bounds=(-1000.0, 1000.0)),
+    _spec("travel_max", "highest spool angle (rad)", bounds=(-1000.0, 1000.0)),
+    _spec("max_speed", "shaft speed limit (rad/s)", bounds=(0.01, 500.0)),
+    _spec("max_acceleration", "shaft acceleration limit (rad/s^2)", bounds=(0.01, 100_000.0)),
+    _spec(
+        "motor_torque",
+        "torque a motor holds (N m); max tension = motor_torque / spool_radius",
+        bounds=(0.001, 100.0),
     ),
-    "motor_tendons": _descriptor("tendon number (1..5) driven by each motor"),
-    "spool_radius": _descriptor("spool radius (m)", floating=(1e-4, 0.1)),
-    "microsteps_per_rev": _descriptor("microsteps per shaft revolution", integer=(1, 256_000)),
-    "motor_directions": _descriptor("+1 if positive steps reel the tendon in, else -1, per motor"),
-    "zero_offset_steps": _descriptor("step count at each motor's zero"),
-    "zero_lengths": _descriptor("tendon length at the zero (m), per motor"),
-    "zero_tension": _descriptor("tendon tension at the zero (N)", floating=(0.0, 1000.0)),
-    "tendon_compliance": _descriptor("tendon stretch per newton (m/N)", floating=(0.0, 1.0)),
-    "travel_min": _descriptor("lowest spool angle (rad)", floating=(-1000.0, 1000.0)),
-    "travel_max": _descriptor("highest spool angle (rad)", floating=(-1000.0, 1000.0)),
-    "max_speed": _descriptor("shaft speed limit (rad/s)", floating=(0.01, 500.0)),
-    "max_acceleration": _descriptor("shaft acceleration limit (rad/s^2)", floating=(0.01, 100_000.0)),
-    "motor_torque": _descriptor(
-        "torque a motor holds (N m); max tension = motor_torque / spool_radius", floating=(0.001, 100.0)
+    _spec(
+        "tendon_shortening_limit",
+        "how far a tendon may be commanded below its zero length (m)",
+        bounds=(1e-4, 1.0),
     ),
-    "tendon_shortening_limit": _descriptor(
-        "how far a tendon may be commanded below its zero length (m)", floating=(1e-4, 1.0)
+    _spec(
+        "tendon_lengthening_limit",
+        "how far a tendon may be commanded above its zero length (m)",
+        bounds=(1e-4, 1.0),
     ),
-    "tendon_lengthening_limit": _descriptor(
-        "how far a tendon may be commanded above its zero length (m)", floating=(1e-4, 1.0)
+    _spec(
+        "backbone_shortening_limit",
+        "how far the mean of the driven tendons' lengths may be below its zero (m)",
+        bounds=(1e-4, 1.0),
     ),
-    "backbone_shortening_limit": _descriptor(
-        "how far the mean of the driven tendons' lengths may be below its zero (m)", floating=(1e-4, 1.0)
+    _spec(
+        "backbone_lengthening_limit",
+        "how far the mean of the driven tendons' lengths may be above its zero (m)",
+        bounds=(1e-4, 1.0),
     ),
-    "backbone_lengthening_limit": _descriptor(
-        "how far the mean of the driven tendons' lengths may be above its zero (m)", floating=(1e-4, 1.0)
-    ),
-    "command_speed_factor": _descriptor(
+    _spec(
+        "command_speed_factor",
         "rate limit: a spool moves at most this x max_speed x the stamp interval between two commands",
-        floating=(1.0, 100.0),
+        bounds=(1.0, 100.0),
     ),
-    "command_watchdog": _descriptor(
+    _spec(
+        "command_watchdog",
         "no accepted command for this long (s, node clock) while active: hold the motors, release the source",
-        floating=(0.01, 60.0),
+        bounds=(0.01, 60.0),
     ),
-}
-RUNTIME = {
-    "command_timeout": _descriptor(
-        "commands older than this are refused as stale (s)", floating=(0.001, 60.0)
-    ),
-    "ack_age_warn": _descriptor("diagnostics WARN when the last reply is older (s)", floating=(0.001, 60.0)),
-}
-PARAMETERS = {**STARTUP, **CONFIGURE, **RUNTIME}
+)
+RUNTIME = (
+    _spec("command_timeout", "commands older than this are refused as stale (s)", bounds=(0.001, 60.0)),
+    _spec("ack_age_warn", "diagnostics WARN when the last reply is older (s)", bounds=(0.001, 60.0)),
+)
+SPECS = (*STARTUP, *CONFIGURE, *RUNTIME)
+STARTUP_NAMES = frozenset(spec.name for spec in STARTUP)
+CONFIGURE_NAMES = frozenset(spec.name for spec in CONFIGURE)
+PER_MOTOR = ("motor_directions", "zero_offset_steps", "zero_lengths")
+
+
+def _one_entry_per_motor(values) -> str | None:
+    motors = len(values["motor_tendons"])
+    wrong = [
+        f"{name} has {len(values[name])} entries but motor_tendons has {motors}: one per motor"
+        for name in PER_MOTOR
+        if len(values[name]) != motors
+    ]
+    return "; ".join(wrong) or None
+
+
+#: What must hold between them (the mapping, the connection settings and the envelope check the rest when
+#: they are built: build_mapping, build_settings, build_envelope).
+RULES = (
+    ordered("travel_min", "travel_max", unit="rad"),
+    # configure's handshake waits reply_timeout for each HELLO until handshake_timeout: room for one at least
+    ordered("reply_timeout", "handshake_timeout", unit="s"),
+    _one_entry_per_motor,
+)
 
 
 def build_mapping(values: dict) -> MotorMapping:
@@ -234,17 +269,21 @@ class DriverNode(LifecycleNode):
         defaults = installed_defaults()
         # The mapping's defaults are the wrist description's (its statics for the zero lengths: once, here);
         # an override (params file, -p) still wins, and is named below.
-        self.declare_parameter("wrist_config", defaults["wrist_config"], STARTUP["wrist_config"])
-        self.described = DescribedMapping.load(self.get_parameter("wrist_config").value)
-        defaults = {**defaults, **self.described.values}
-        for name, descriptor in PARAMETERS.items():
-            if name != "wrist_config":
-                self.declare_parameter(name, defaults[name], descriptor)
-        self._values = {name: self.get_parameter(name).value for name in PARAMETERS}
-        build_mapping(self._values)  # a bad YAML or override fails here, naming the field
-        build_settings(self._values)
-        build_envelope(self._values)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        wrist_config = declare_specs(
+            self, [spec for spec in STARTUP if spec.name == "wrist_config"], defaults
+        )
+        self.described = DescribedMapping.load(wrist_config["wrist_config"])
+        # A change is refused by when its parameters are read (_may_change), checked whole (SPECS, RULES) and
+        # built (_build) before it is kept: the [configure] ones take effect at the next configure.
+        self.parameters = declare(
+            self,
+            SPECS,
+            {**defaults, **self.described.values},
+            rules=RULES,
+            build=self._build,
+            guard=self._may_change,
+        )
+        self._build(dict(self.parameters))  # a bad YAML or override fails here, naming the field
 
         self.lifecycle_state = "unconfigured"
         self.connection: DeviceConnection | None = None
@@ -253,10 +292,12 @@ class DriverNode(LifecycleNode):
         self._boot_record: BootRecord | None = None  # the device boot a previous configure knew
         self.commands = CommandCounters()
         # Command supervision (wrist_driver.supervision), set up at configure; times on the node clock.
-        self.envelope = build_envelope(self._values)
-        self.rate_limiter = RateLimiter(self._values["max_speed"] * self._values["command_speed_factor"])
-        self.arbiter = SourceArbiter(self._values["command_watchdog"])
-        self.watchdog = CommandWatchdog(self._values["command_watchdog"])
+        self.envelope = build_envelope(self.parameters)
+        self.rate_limiter = RateLimiter(
+            self.parameters["max_speed"] * self.parameters["command_speed_factor"]
+        )
+        self.arbiter = SourceArbiter(self.parameters["command_watchdog"])
+        self.watchdog = CommandWatchdog(self.parameters["command_watchdog"])
         self._watchdog_timer = None
         self._last_command_wall: float | None = None  # steady time of the last accepted command
         self._second_source: tuple[str, float] | None = None  # (name, steady time) of the last refused
@@ -287,18 +328,18 @@ class DriverNode(LifecycleNode):
         mark(self.command_subscription)  # PublisherAwareExecutor hands the callback each publisher's gid
         zero = self.create_service(Trigger, ZERO_SERVICE, self._on_zero)
         # /diagnostics on the steady clock: it must go on when a simulated /clock stops (or never starts).
-        self.create_timer(self._values["diagnostics_period"], self._publish_diagnostics, clock=steady)
+        self.create_timer(self.parameters["diagnostics_period"], self._publish_diagnostics, clock=steady)
         # The peers on the steady clock too: a stopped /clock stops the node clock with it.
         self.create_timer(PEER_WATCH_PERIOD, self._watch_peers, clock=steady)
-        self.create_timer(self._values["status_period"], self._publish_motor_state)
-        if self._values["autostart"]:
+        self.create_timer(self.parameters["status_period"], self._publish_motor_state)
+        if self.parameters["autostart"]:
             # Retried on the wall clock until the device answers: under the simulated rig the port appears
             # only once wrist_sim is up, and sim time does not run before its first /clock.
             self._autostart_timer = self.create_timer(
-                self._values["reconnect_period"], self._autostart, clock=steady
+                self.parameters["reconnect_period"], self._autostart, clock=steady
             )
             waits_for = (
-                f"autostart: configuring (retried every {self._values['reconnect_period']} s until the device "
+                f"autostart: configuring (retried every {self.parameters['reconnect_period']} s until the device "
                 "answers), then activating"
             )
         else:
@@ -308,19 +349,19 @@ class DriverNode(LifecycleNode):
                 f"(ros2 lifecycle set {name} configure, or {name}/change_state)"
             )
         self.get_logger().info(
-            f"stepper driver for {self._values['port']} at {self._values['baud_rate']} Bd: commands on "
+            f"stepper driver for {self.parameters['port']} at {self.parameters['baud_rate']} Bd: commands on "
             f"{self.command_topic}, motor state on {self.motor_state_pub.topic_name}, diagnostics on "
             f"{self.diagnostics_pub.topic_name}, zero at {zero.service_name}; {waits_for}"
         )
-        self.get_logger().info(self.described.start_line(self._values))
-        for line in self.described.warnings(self._values):
+        self.get_logger().info(self.described.start_line(self.parameters))
+        for line in self.described.warnings(self.parameters):
             self.get_logger().warning(line)
 
     # -- lifecycle ------------------------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
-            mapping, settings = build_mapping(self._values), build_settings(self._values)
-            envelope = build_envelope(self._values)
+            mapping, settings = build_mapping(self.parameters), build_settings(self.parameters)
+            envelope = build_envelope(self.parameters)
             connection = DeviceConnection(
                 settings,
                 mapping,
@@ -339,13 +380,14 @@ class DriverNode(LifecycleNode):
             f"firmware {hello.firmware_version_text} (protocol {hello.protocol_version}, boot "
             f"{hello.boot_id_text}), {hello.motor_count} motors, {hello.microsteps_per_rev} microsteps/rev, "
             f"watchdog {hello.watchdog_ms} ms, motion lead {hello.motion_lead_ms} ms; commands within "
-            f"{envelope.describe()}, {mapping.max_speed} rad/s, command watchdog {self._values['command_watchdog']} s"
+            f"{envelope.describe()}, {mapping.max_speed} rad/s, command watchdog "
+            f"{self.parameters['command_watchdog']} s"
         )
         self.mapping, self.connection, self.configure_error = mapping, connection, ""
         self._motion_lead = hello.motion_lead_ms / 1000
-        timeout = self._values["command_watchdog"]
+        timeout = self.parameters["command_watchdog"]
         self.envelope = envelope
-        self.rate_limiter = RateLimiter(mapping.max_speed * self._values["command_speed_factor"])
+        self.rate_limiter = RateLimiter(mapping.max_speed * self.parameters["command_speed_factor"])
         self.arbiter, self.watchdog = SourceArbiter(timeout), CommandWatchdog(timeout)
         # On the node clock, as the commands' stamps: a sim paused in lockstep trips nothing.
         self._watchdog_timer = self.create_timer(timeout / 4, self._check_command_watchdog)
@@ -445,7 +487,7 @@ class DriverNode(LifecycleNode):
         line = self._autostart_log.failed(self.configure_error, time.monotonic())
         if line is not None:
             self.get_logger().warning(
-                f"autostart: configure failed: {line}; retrying every {self._values['reconnect_period']} s "
+                f"autostart: configure failed: {line}; retrying every {self.parameters['reconnect_period']} s "
                 f"(logged at most every {AUTOSTART_LOG_INTERVAL:.0f} s; /diagnostics has the latest reason)"
             )
 
@@ -478,29 +520,28 @@ class DriverNode(LifecycleNode):
             connection.wait_for_work(min(idle, 0.02))
 
     # -- parameters -----------------------------------------------------------------------------
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        values = dict(self._values)
-        for parameter in parameters:
-            if parameter.name in STARTUP:
-                return SetParametersResult(
-                    successful=False, reason=f"{parameter.name} is read once at start-up; restart the node"
+    def _may_change(self, names: frozenset[str]) -> str | None:
+        """Why parameters ``names`` cannot change now (by when the driver reads them), or None."""
+        for name in sorted(names):
+            if name in STARTUP_NAMES:
+                return f"{name} is read once at start-up; restart the node"
+            if name in CONFIGURE_NAMES and self.lifecycle_state not in ("unconfigured", "finalized"):
+                return (
+                    f"{name} is read at configure; the driver is {self.lifecycle_state}: deactivate and "
+                    "cleanup first"
                 )
-            if parameter.name in CONFIGURE and self.lifecycle_state not in ("unconfigured", "finalized"):
-                return SetParametersResult(
-                    successful=False,
-                    reason=f"{parameter.name} is read at configure; the driver is {self.lifecycle_state}: "
-                    "deactivate and cleanup first",
-                )
-            if parameter.name in values:
-                values[parameter.name] = parameter.value
+        return None
+
+    @staticmethod
+    def _build(values: dict) -> dict:
+        """``values`` if a mapping, connection settings and an envelope can be made of them (ValueError)."""
         try:
             build_mapping(values)
             build_settings(values)
             build_envelope(values)
-        except (ValueError, TypeError) as error:
-            return SetParametersResult(successful=False, reason=str(error))
-        self._values = values
-        return SetParametersResult(successful=True)
+        except TypeError as error:
+            raise ValueError(str(error)) from None
+        return values
 
     # -- callbacks ------------------------------------------------------------------------------
     def _on_command(self, message: TendonCommand, info: dict | None = None) -> None:
@@ -534,7 +575,7 @@ class DriverNode(LifecycleNode):
             list(message.lengths),
             age,
             self.mapping,
-            self._values["command_timeout"],
+            self.parameters["command_timeout"],
             length_rates=list(message.length_rates),
             tension_rates=list(message.tension_rates),
             lead=self._motion_lead,
@@ -713,17 +754,17 @@ class DriverNode(LifecycleNode):
             snapshot,
             self.commands,
             wall,
-            self._values["ack_age_warn"],
+            self.parameters["ack_age_warn"],
             self.configure_error,
             self.configure_failures,
             self._supervision(wall),
-            self.described.diagnostic_values(self._values),
+            self.described.diagnostic_values(self.parameters),
         )
         status = DiagnosticStatus(
             level=bytes([int(report.level)]),
             name=f"{self.get_name()}: stepper serial link",
             message=report.message,
-            hardware_id=self._values["port"],
+            hardware_id=self.parameters["port"],
             values=[KeyValue(key=key, value=value) for key, value in report.values],
         )
         array = DiagnosticArray(status=[status])
