@@ -16,15 +16,12 @@ Publishes  /wrist_model/markers (visualization_msgs/MarkerArray: discs, backbone
 
 from __future__ import annotations
 
-from pathlib import Path
+from collections.abc import Mapping
 
 import numpy as np
 import rclpy
-import yaml
-from ament_index_python.packages import get_package_share_directory
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
@@ -37,6 +34,8 @@ from wrist_model import compiled
 from wrist_model.se3 import log_so3
 from wrist_model.service import ModelService, RequestLimits
 from wrist_model.wrist import WristModel
+from wrist_parameters.ros import declare, package_defaults
+from wrist_parameters.specs import ParameterSpec
 
 NODE_NAME = "wrist_model"
 # Requests a service keeps queued (and responses it keeps until delivered): a burst of this many concurrent
@@ -50,40 +49,62 @@ SERVICE_QOS = QoSProfile(
 )
 
 
-def installed_defaults() -> dict:
-    """The ros__parameters of the installed config/wrist_model.yaml."""
-    path = Path(get_package_share_directory("wrist_model")) / "config" / "wrist_model.yaml"
-    return yaml.safe_load(path.read_text())[NODE_NAME]["ros__parameters"]
+def _base_frame_named(values) -> str | None:
+    return None if str(values["base_frame"]).strip() else "base_frame must be a non-empty frame id"
 
 
-def _descriptor(description: str, floating=None) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(description=description)
-    if floating is not None:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
-    return descriptor
-
-
-PARAMETERS = {
-    "wrist_config": _descriptor("wrist description YAML; empty = the package's config/wrist.yaml"),
-    "base_frame": _descriptor("frame_id of the markers (the centre of disc 1)"),
-    "markers_period": _descriptor("/wrist_model/markers period (s)", floating=(0.02, 10.0)),
-    "diagnostics_period": _descriptor("/diagnostics period (s)", floating=(0.05, 1.0)),
-    "statics_tolerance": _descriptor("statics residual tolerance (relative)", floating=(1e-14, 1e-3)),
-    "statics_time_budget": _descriptor(
-        "wall time (s) a statics request may take; beyond it the answer is a failure saying how far it got",
-        floating=(0.001, 10.0),
+SPECS = (
+    ParameterSpec(
+        "wrist_config", "wrist description YAML; empty = the package's config/wrist.yaml", kind="string"
     ),
-    "max_tension": _descriptor(
+    ParameterSpec("base_frame", "frame_id of the markers (the centre of disc 1)", kind="string"),
+    ParameterSpec("markers_period", "/wrist_model/markers period (s)", minimum=0.02, maximum=10.0),
+    ParameterSpec("diagnostics_period", "/diagnostics period (s)", minimum=0.05, maximum=1.0),
+    ParameterSpec("statics_tolerance", "statics residual tolerance (relative)", minimum=1e-14, maximum=1e-3),
+    ParameterSpec(
+        "statics_time_budget",
+        "wall time (s) a statics request may take; beyond it the answer is a failure saying how far it got",
+        minimum=0.001,
+        maximum=10.0,
+    ),
+    ParameterSpec(
+        "max_tension",
         "largest tendon tension (N) a request may carry; 0 = the motors' stall tension of the wrist "
         "description (motors.max_torque / motors.spool_radius)",
-        floating=(0.0, 10000.0),
+        minimum=0.0,
+        maximum=10000.0,
     ),
-    "max_payload_mass": _descriptor(
+    ParameterSpec(
+        "max_payload_mass",
         "largest statics payload (kg); 0 = twice the wrist description's hand.max_payload",
-        floating=(0.0, 1000.0),
+        minimum=0.0,
+        maximum=1000.0,
     ),
-}
+)
+#: What must hold between them; max_tension against wrist_config's motors is checked with the model loaded
+#: (ModelNode._build).
+RULES = (_base_frame_named,)
 LIMIT_PARAMETERS = ("statics_time_budget", "max_tension", "max_payload_mass")
+
+
+def tension_problem(model: WristModel, values: Mapping) -> str | None:
+    """Why ``values["max_tension"]`` (0 = derived) does not fit the motors of ``model``'s description, or None:
+    a bound at or below the pretension refuses the tensions every tendon rests at, one above the stall
+    tension admits tensions no motor can pull."""
+    limit = values["max_tension"]
+    if limit == 0.0:
+        return None
+    motors = model.config["motors"]
+    pretension = float(motors["pretension"])
+    stall = float(motors["max_torque"]) / float(motors["spool_radius"])
+    if pretension < limit <= stall:
+        return None
+    wrist = values["wrist_config"] or "wrist_model's config/wrist.yaml"
+    return (
+        f"max_tension ({limit} N) must be above the pretension ({pretension:g} N, motors.pretension) and at "
+        f"most the stall tension ({stall:.2f} N, motors.max_torque / motors.spool_radius) of wrist_config "
+        f"({wrist}); 0 = the stall tension"
+    )
 
 
 def matrix_msg(array: np.ndarray) -> Matrix:
@@ -107,15 +128,19 @@ def pose_msg(g: np.ndarray) -> Pose:
 class ModelNode(Node):
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        defaults = installed_defaults()
-        for name, descriptor in PARAMETERS.items():
-            self.declare_parameter(name, defaults[name], descriptor)
-        model = self._load_model(self.get_parameter("wrist_config").value)
-        limit_values = {name: self.get_parameter(name).value for name in LIMIT_PARAMETERS}
-        self.service_core = ModelService(
-            model, self.get_parameter("statics_tolerance").value, self._limits(model, limit_values)
+        self.service_core: ModelService | None = None
+        # A change is checked whole (SPECS, RULES), then built (the model reloaded if wrist_config changed,
+        # the request limits derived), and only then swapped in (_apply).
+        self.parameters = declare(
+            self,
+            SPECS,
+            package_defaults("wrist_model", NODE_NAME, SPECS),
+            rules=RULES,
+            build=self._build,
+            apply=self._apply,
         )
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        values, model, limits = self._build(dict(self.parameters))
+        self.service_core = ModelService(model, values["statics_tolerance"], limits)
         # dynamics and the markers (the dynamics model) / statics (its own model) / the rest (default group)
         self.dynamics_group = MutuallyExclusiveCallbackGroup()
         self.statics_group = MutuallyExclusiveCallbackGroup()
@@ -135,9 +160,9 @@ class ModelNode(Node):
         )
         self.markers_publisher = self.create_publisher(MarkerArray, "~/markers", 10)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
-        self.markers_timer = self._markers_timer(self.get_parameter("markers_period").value)
+        self.markers_timer = self._markers_timer(self.parameters["markers_period"])
         self.diagnostics_timer = self.create_timer(
-            self.get_parameter("diagnostics_period").value, self._publish_diagnostics
+            self.parameters["diagnostics_period"], self._publish_diagnostics
         )
         self._markers_withheld = False
         limits = self.service_core.limits
@@ -159,39 +184,42 @@ class ModelNode(Node):
     def _markers_timer(self, period: float):
         return self.create_timer(float(period), self._publish_markers, callback_group=self.dynamics_group)
 
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
+    def _build(self, values: dict) -> tuple[dict, WristModel, RequestLimits]:
+        """The model (the one in use unless wrist_config changed) and request limits ``values`` make; a
+        ValueError names what is wrong."""
         core = self.service_core
-        model, limits = core.model, None
-        values = {name: self.get_parameter(name).value for name in LIMIT_PARAMETERS}
-        for parameter in parameters:  # first everything that may be refused, then apply
-            if parameter.name == "wrist_config":
-                try:
-                    model = self._load_model(parameter.value)
-                except (ValueError, OSError) as error:
-                    return SetParametersResult(successful=False, reason=f"wrist_config: {error}")
-            elif parameter.name in LIMIT_PARAMETERS:
-                values[parameter.name] = float(parameter.value)
-            elif parameter.name == "base_frame" and not str(parameter.value).strip():
-                return SetParametersResult(successful=False, reason="base_frame must be a non-empty frame id")
-        if model is not core.model or any(p.name in LIMIT_PARAMETERS for p in parameters):
+        if core is not None and values["wrist_config"] == self.parameters["wrist_config"]:
+            model = core.model
+        else:
             try:
-                limits = self._limits(model, values)
-            except (ValueError, KeyError) as error:
-                return SetParametersResult(successful=False, reason=f"request limits: {error}")
-        for parameter in parameters:
-            if parameter.name == "statics_tolerance":
-                self.service_core.statics_tolerance = float(parameter.value)
-            elif parameter.name == "markers_period":
-                self.destroy_timer(self.markers_timer)
-                self.markers_timer = self._markers_timer(parameter.value)
-            elif parameter.name == "diagnostics_period":
-                self.destroy_timer(self.diagnostics_timer)
-                self.diagnostics_timer = self.create_timer(float(parameter.value), self._publish_diagnostics)
+                model = self._load_model(values["wrist_config"])
+            except (ValueError, OSError) as error:
+                raise ValueError(f"wrist_config: {error}") from None
+        try:
+            problem = tension_problem(model, values)
+            limits = self._limits(model, {name: values[name] for name in LIMIT_PARAMETERS})
+        except (ValueError, KeyError) as error:
+            raise ValueError(f"request limits: {error}") from None
+        if problem:
+            raise ValueError(problem)
+        return values, model, limits
+
+    def _apply(self, built: tuple[dict, WristModel, RequestLimits]) -> None:
+        values, model, limits = built
+        core = self.service_core
+        core.statics_tolerance = values["statics_tolerance"]
+        if values["markers_period"] != self.parameters["markers_period"]:
+            self.destroy_timer(self.markers_timer)
+            self.markers_timer = self._markers_timer(values["markers_period"])
+        if values["diagnostics_period"] != self.parameters["diagnostics_period"]:
+            self.destroy_timer(self.diagnostics_timer)
+            self.diagnostics_timer = self.create_timer(
+                values["diagnostics_period"], self._publish_diagnostics
+            )
         if model is not core.model:
             core.set_model(model, limits)
-        elif limits is not None:
+        else:
             core.limits = limits
-        return SetParametersResult(successful=True)
 
     # -- services ---------------------------------------------------------------------------------------
     def _compute_dynamics(self, request, response):
@@ -232,7 +260,7 @@ class ModelNode(Node):
             self._markers_withheld = True
             return
         self._markers_withheld = False
-        frame = self.get_parameter("base_frame").value
+        frame = self.parameters["base_frame"]
         stamp = self.get_clock().now().to_msg()
         radius = float(self.service_core.model.config["geometry"]["disc_radius"])
         thickness = float(self.service_core.model.config["geometry"]["disc_thickness"])
