@@ -4,10 +4,10 @@ inverse dynamics, the θ-method's Newton iterations and the tendon lengths; whic
 The kernels (``kernels_rod``, ``kernels_newton``, from the building blocks of ``kernels_se3``) are the
 formulas of ``kinematics``, ``dynamics``, ``loads`` and ``tendons`` (see there for the equations), written as
 loops over the intervals so that the sequential recursion costs no Python overhead. They take a model's
-constant arrays as one argument (``kernels_arrays.pack``), including the coefficient tables of ``se3``, so
-both paths share the closed forms and series. numba is an optional dependency; the numpy functions remain
-the reference and the fallback, and the tests check that both agree. This module re-exports the kernels
-(``KERNELS``) under the names the models call.
+constant arrays as one argument (``kernels_arrays.pack``) and evaluate the coefficient tables of ``se3``,
+compiled in, so both paths share the closed forms and series. numba is an optional dependency; the numpy
+functions remain the reference and the fallback, and the tests check that both agree. This module
+re-exports the kernels (``KERNELS``) under the names the models call.
 
 **One numerics path per process.** ``path()`` is "numba" or "numpy", decided once, before the process's
 first model evaluation (``RodModel`` asks for it when it is first built), and never changed afterwards:
@@ -22,10 +22,11 @@ first model evaluation (``RodModel`` asks for it when it is first built), and ne
 cache load (about a second) instead of a compilation (tens of seconds; more on a busy machine).
 
 **The cache and the kernels' sources.** numba checks a cached function against its own source file only,
-not against the files of the functions it calls (a documented limitation of its cache). The kernels call
-the helpers of ``kernels_se3`` and unpack ``kernels_arrays.RodArrays``, so a change there alone would leave
-the old machine code in use. On import, this module therefore compares a digest of all the kernel modules
-(``KERNEL_MODULES``) with the one kept next to numba's cache, and where they differ it empties the cache of
+not against the files of the functions it calls nor the globals it compiled in as constants (documented
+limitations of its cache). The kernels call the helpers of ``kernels_se3``, unpack
+``kernels_arrays.RodArrays`` and compile in se3's tables, so a change there alone would leave the old
+machine code in use. On import, this module therefore compares a digest of those sources
+(``KERNEL_SOURCES``) with the one kept next to numba's cache, and where they differ it empties the cache of
 every kernel and helper, which then compile afresh.
 """
 
@@ -58,7 +59,8 @@ if not DISABLED:
 AVAILABLE = numba is not None
 KERNELS = ("kinematics", "assemble", "inverse_dynamics", "theta_newton", "tendon_lengths")
 # Every module whose source the compiled kernels depend on (the digest of the cache's sources).
-KERNEL_MODULES = ("kernels_arrays", "kernels_se3", "kernels_rod", "kernels_newton")
+KERNEL_MODULES = ("kernels_arrays", "kernels_se3", "kernels_rod", "kernels_newton")  # the numba code
+KERNEL_SOURCES = (*KERNEL_MODULES, "se3")  # and the modules whose values it compiles in
 _DIGEST_FILE = "wrist_model_kernels.sha256"
 
 
@@ -163,9 +165,9 @@ def exercise_kernels() -> None:
 
 
 def sources_digest() -> str:
-    """sha256 of the sources of ``KERNEL_MODULES``: what the kernels in numba's cache were compiled from."""
+    """sha256 of the sources of ``KERNEL_SOURCES``: what the kernels in numba's cache were compiled from."""
     digest = hashlib.sha256()
-    for name in KERNEL_MODULES:
+    for name in KERNEL_SOURCES:
         digest.update(Path(__file__).with_name(f"{name}.py").read_bytes())
     return digest.hexdigest()
 
@@ -185,23 +187,26 @@ def dispatchers() -> list:
 
 
 def forget_stale_kernels() -> bool:
-    """Empty the on-disk cache of every kernel and helper if it was compiled from other sources than these
-    (module docstring); True if it did. Nothing is compiled here."""
+    """Empty the on-disk cache of every kernel and helper if it holds any compiled from other sources than
+    these (module docstring); True if it did. Nothing is compiled here, and an empty cache stays empty."""
     found = dispatchers()
-    marker = Path(found[0].stats.cache_path) / _DIGEST_FILE
+    cache = Path(found[0].stats.cache_path)
+    marker = cache / _DIGEST_FILE
     digest = sources_digest()
     try:
         if marker.read_text() == digest:
             return False
     except OSError:
-        pass  # no digest yet: the cache may hold kernels of any sources
-    for dispatcher in found:
-        dispatcher._cache.flush()  # numba's own way to empty one function's index (as after a source change)
+        pass  # no digest yet: whatever the cache holds may come from any sources
+    stale = any(any(cache.glob(f"{name}.*.nbi")) for name in KERNEL_MODULES)
+    if stale:
+        for dispatcher in found:
+            dispatcher._cache.flush()  # numba's own way to empty a function's index (as after a source change)
     try:
         marker.write_text(digest)
     except OSError as error:  # a read-only cache: numba then keeps none there either
         logger.debug("wrist_model: cannot record the kernels' sources digest: %s", error)
-    return True
+    return stale
 
 
 if AVAILABLE:  # the kernels under the names the models call (compiled.kinematics, ...): KERNELS

@@ -2,7 +2,8 @@
 
 A model hands the kernels all its constant arrays (grid, inertia, Gauss points, tendons, K, D) as one
 argument, built by keyword here and read by field name in the kernels (``rod.h``, ``rod.K``), so no list of
-twenty positional arguments has to be kept in the same order in two places.
+twenty positional arguments has to be kept in the same order in two places. (se3's coefficient tables, the
+same for every model, are compiled into the kernels: ``kernels_se3``.)
 
 It crosses into numba as a plain tuple (``pack``) and becomes a ``RodArrays`` again on the kernel's first
 line (``RodArrays(*packed)``, free at run time): numba types a plain tuple of arrays in C but a namedtuple
@@ -16,10 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import se3
 from .kinematics import _MAGNUS_C
-
-CoefficientTable = tuple[np.ndarray, np.ndarray, np.ndarray]  # (closed, series, powers) of se3
 
 
 class RodArrays(NamedTuple):
@@ -29,10 +27,6 @@ class RodArrays(NamedTuple):
     Phi_zanna: np.ndarray  # (K, 2, 6, n) the strain basis Φ at the two Zanna points of each interval
     xi_star_zanna: np.ndarray  # (K, 2, 6) the reference strain ε* there
     magnus_c: float  # √3/12, the coefficient of the commutator in the 4th-order Magnus step
-    series_below: float  # rad: se3's switch from the Taylor series to the closed forms
-    exp: CoefficientTable  # a, b, c of exp(Ω̂) (se3._EXP)
-    tan: CoefficientTable  # t₁..t₄ of the tangent operator T(Ω) (se3._TAN)
-    rate: CoefficientTable  # t_k'(θ)/θ, for Ṫ (se3._TAN_RATE)
     massive: np.ndarray  # (nm,) indices of the nodes with inertia
     node_inertia: np.ndarray  # (nm, 6, 6) their lumped spatial inertia, kg and kg·m² (rod and bodies)
     gravity: np.ndarray  # (3,) m/s² in the base frame
@@ -46,11 +40,6 @@ class RodArrays(NamedTuple):
     D: np.ndarray  # (n, n) damping, = t_d K
 
 
-def coefficient_table(table) -> CoefficientTable:
-    """One of se3's coefficient tables as the kernels evaluate it (``kernels_se3.coefficients``)."""
-    return (np.ascontiguousarray(table.closed), np.ascontiguousarray(table.series), table.powers.copy())
-
-
 def pack(*, grid, tendon_set, massive, node_inertia, gravity, K, D) -> tuple:
     """The plain tuple the kernels take, from a ``kinematics.RodGrid``, a ``tendons.TendonSet`` on its
     Gauss points and the model's lumped inertia, gravity, K and D (keywords only). Every array C-contiguous,
@@ -62,10 +51,6 @@ def pack(*, grid, tendon_set, massive, node_inertia, gravity, K, D) -> tuple:
         Phi_zanna=grid.Phi_zanna,
         xi_star_zanna=grid.xi_star_zanna,
         magnus_c=float(_MAGNUS_C),
-        series_below=float(se3._SERIES_BELOW),
-        exp=coefficient_table(se3._EXP),
-        tan=coefficient_table(se3._TAN),
-        rate=coefficient_table(se3._TAN_RATE),
         massive=massive,
         node_inertia=node_inertia,
         gravity=gravity,

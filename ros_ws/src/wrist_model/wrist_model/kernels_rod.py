@@ -4,7 +4,9 @@ dynamics and the tendon lengths, in one pass over the intervals each.
 The formulas are those of ``kinematics.forward_kinematics``, ``kinematics.jacobian_dot``, ``dynamics``,
 ``loads`` and ``tendons`` (the equations are in their docstrings), from the building blocks of
 ``kernels_se3``. Every kernel takes the model's constant arrays as one argument, ``packed``
-(``kernels_arrays.pack``), and unpacks it by name on its first line. Imported only where numba is.
+(``kernels_arrays.pack``), and unpacks it by name on its first line; the arrays a loop reads are taken out
+of it before the loop (reading a field of it in a loop costs a reference count each time, some µs over a
+pass of the rod). Imported only where numba is.
 """
 
 from __future__ import annotations
@@ -13,6 +15,10 @@ import numpy as np
 
 from .kernels_arrays import RodArrays
 from .kernels_se3 import (
+    EXP_TABLE,
+    RATE_TABLE,
+    SERIES_BELOW,
+    TAN_TABLE,
     ad,
     advance,
     coefficients,
@@ -27,22 +33,10 @@ from .kernels_se3 import (
 
 
 @helper
-def magnus_step(rod, k, q, Omega, Omega_q, exp_coef, tan_coef, xi1, xi2, ad1, ad2):
-    """The Magnus step over interval k (``kernels_se3.magnus_interval``: Ω_k, Ω_k,q) and the coefficients
-    of exp(Ω̂_k) and of T(Ω_k) at its angle θ into exp_coef, tan_coef; returns (c h², θ)."""
-    Phi_k, xi_star_k = rod.Phi_zanna[k], rod.xi_star_zanna[k]
-    c2, theta = magnus_interval(
-        rod.h[k], rod.magnus_c, Phi_k, xi_star_k, q, Omega, Omega_q, xi1, xi2, ad1, ad2
-    )
-    coefficients(theta, rod.series_below, rod.exp, exp_coef)
-    coefficients(theta, rod.series_below, rod.tan, tan_coef)
-    return c2, theta
-
-
-@helper
-def gravity_in_section(g_node, gravity, r):
-    """Component r of Rᵀ g, the gravity acceleration in the section frame (``loads.gravity_accelerations``)."""
-    return g_node[0, r] * gravity[0] + g_node[1, r] * gravity[1] + g_node[2, r] * gravity[2]
+def gravity_in_section(g, node, gravity, r):
+    """Component r of Rᵀ g at a node, the gravity acceleration in the section frame
+    (``loads.gravity_accelerations``)."""
+    return g[node, 0, r] * gravity[0] + g[node, 1, r] * gravity[1] + g[node, 2, r] * gravity[2]
 
 
 @helper
@@ -83,6 +77,7 @@ def kinematics(q, directions, packed, g, J, J_dot):
 
     with Ω̇_k = Ω_k,q q̇ and Ω̇_k,q = c h² (ad_{Φ₁q̇} Φ₂ − ad_{Φ₂q̇} Φ₁) (``kinematics``, module docstring)."""
     rod = RodArrays(*packed)
+    h, magnus_c, Phi_zanna, xi_star_zanna = rod.h, rod.magnus_c, rod.Phi_zanna, rod.xi_star_zanna
     n, m = q.shape[0], directions.shape[0]
     g[0] = np.eye(4)
     J[0] = 0.0
@@ -97,16 +92,20 @@ def kinematics(q, directions, packed, g, J, J_dot):
     xi1, xi2, Omega, Od = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
     TOd, x1, x2 = np.zeros(6), np.zeros(6), np.zeros(6)
     exp_coef, tan_coef, rate_coef = np.zeros(3), np.zeros(4), np.zeros(4)
-    for k in range(rod.h.shape[0]):
-        c2, theta = magnus_step(rod, k, q, Omega, Omega_q, exp_coef, tan_coef, xi1, xi2, ad1, ad2)
+    for k in range(h.shape[0]):
+        c2, theta = magnus_interval(
+            h[k], magnus_c, Phi_zanna[k], xi_star_zanna[k], q, Omega, Omega_q, xi1, xi2, ad1, ad2
+        )
+        coefficients(theta, SERIES_BELOW, TAN_TABLE, tan_coef)
         tangent(Omega, tan_coef, A, A2, A3, A4, T)
         S[:] = 0.0
         mm_acc(T, Omega_q, S, 1.0)
+        coefficients(theta, SERIES_BELOW, EXP_TABLE, exp_coef)
         advance(k, Omega, exp_coef, S, g, J, G, Ad_inv, AdJ)
         if m == 0:
             continue
-        coefficients(theta, rod.series_below, rod.rate, rate_coef)
-        P1, P2 = rod.Phi_zanna[k, 0], rod.Phi_zanna[k, 1]
+        coefficients(theta, SERIES_BELOW, RATE_TABLE, rate_coef)
+        P1, P2 = Phi_zanna[k, 0], Phi_zanna[k, 1]
         for i in range(m):
             qd = directions[i]
             mv(Omega_q, qd, Od)
@@ -134,12 +133,13 @@ def kinematics(q, directions, packed, g, J, J_dot):
 def tendon_lengths(q, packed, out):
     """l = Σ_g w_g |A ε_g + d′| per tendon, m (``tendons.TendonSet.lengths``)."""
     rod = RodArrays(*packed)
+    w_g, A_t, d_prime = rod.w_g, rod.A_t, rod.d_prime
     strain = gauss_strains(rod.Phi_g, rod.xi_g, q)
     u = np.zeros(3)
     out[:] = 0.0
-    for t in range(rod.A_t.shape[0]):
-        for k in range(rod.w_g.shape[0]):
-            out[t] += rod.w_g[k] * tendon_tangent(rod.A_t[t, k], rod.d_prime[t, k], strain[k], u)
+    for t in range(A_t.shape[0]):
+        for k in range(w_g.shape[0]):
+            out[t] += w_g[k] * tendon_tangent(A_t[t, k], d_prime[t, k], strain[k], u)
 
 
 @jit
@@ -157,9 +157,10 @@ def assemble(q, qd, packed, g, J, J_dot, M, C, F, B, lengths):
     F[:] = 0.0
     eta, accel, ad_eta = np.zeros(6), np.zeros(6), np.zeros((6, 6))
     MJ, inner, adJ = np.zeros((6, n)), np.zeros((6, n)), np.zeros((6, n))
-    for index in range(rod.massive.shape[0]):
-        node = rod.massive[index]
-        Jn, Mn = J[node], rod.node_inertia[index]
+    massive, node_inertia, gravity = rod.massive, rod.node_inertia, rod.gravity
+    for index in range(massive.shape[0]):
+        node = massive[index]
+        Jn, Mn = J[node], node_inertia[index]
         mv(Jn, qd, eta)
         ad(eta, ad_eta)
         MJ[:] = 0.0
@@ -184,7 +185,7 @@ def assemble(q, qd, packed, g, J, J_dot, M, C, F, B, lengths):
                         C[i, c] += jri * inner[r, c]
         for r in range(3):
             accel[r] = 0.0
-            accel[3 + r] = gravity_in_section(g[node], rod.gravity, r)
+            accel[3 + r] = gravity_in_section(g, node, gravity, r)
         for r in range(6):
             w = 0.0
             for k in range(3, 6):
@@ -192,15 +193,16 @@ def assemble(q, qd, packed, g, J, J_dot, M, C, F, B, lengths):
             if w != 0.0:
                 for i in range(n):
                     F[i] += Jn[r, i] * w
+    w_g, A_t, A_Phi, d_prime = rod.w_g, rod.A_t, rod.A_Phi, rod.d_prime
     strain = gauss_strains(rod.Phi_g, rod.xi_g, q)
     u = np.zeros(3)
-    for t in range(rod.A_t.shape[0]):
+    for t in range(A_t.shape[0]):
         total = 0.0
         B[:, t] = 0.0
-        for k in range(rod.w_g.shape[0]):
-            norm = tendon_tangent(rod.A_t[t, k], rod.d_prime[t, k], strain[k], u)
-            total += rod.w_g[k] * norm
-            add_tendon_force(rod.A_Phi[t, k], u, -rod.w_g[k] / norm, B[:, t])
+        for k in range(w_g.shape[0]):
+            norm = tendon_tangent(A_t[t, k], d_prime[t, k], strain[k], u)
+            total += w_g[k] * norm
+            add_tendon_force(A_Phi[t, k], u, -w_g[k] / norm, B[:, t])
         lengths[t] = total
 
 
@@ -214,10 +216,11 @@ def inverse_dynamics(q, qd, qdd, tensions, packed, g, J, out):
     where Ṫ Ω̇ needs only matrix–vector products (d(ad_Ω) Ω̇ = ad_Ω̇ Ω̇ = 0) and Ω̇_q q̇ = 2c h² ad_ξ̇₁ ξ̇₂;
     then out = Σ Jᵀ (M_n (J q̈ + J̇ q̇) + coad_η M_n η − M_n [0; Rᵀ g]) + D q̇ + K q − B τ."""
     rod = RodArrays(*packed)
+    h, magnus_c, Phi_zanna, xi_star_zanna = rod.h, rod.magnus_c, rod.Phi_zanna, rod.xi_star_zanna
     n = q.shape[0]
     g[0] = np.eye(4)
     J[0] = 0.0
-    Jdv = np.zeros((rod.h.shape[0] + 1, 6))  # J̇ q̇ at the nodes
+    Jdv = np.zeros((h.shape[0] + 1, 6))  # J̇ q̇ at the nodes
     ad1, ad2, A, A_dot = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros((6, 6)), np.zeros((6, 6))
     P_prev, P_next = np.zeros((6, n)), np.zeros((6, n))
     G, Ad_inv = np.zeros((4, 4)), np.zeros((6, 6))
@@ -227,9 +230,13 @@ def inverse_dynamics(q, qd, qdd, tensions, packed, g, J, out):
     z, tmp, eta_prev, TdOd = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
     a1, a2, a3, b1, b2, b3 = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
     exp_coef, tan_coef, rate_coef = np.zeros(3), np.zeros(4), np.zeros(4)
-    for k in range(rod.h.shape[0]):
-        c2, theta = magnus_step(rod, k, q, Omega, Omega_q, exp_coef, tan_coef, xi1, xi2, ad1, ad2)
-        coefficients(theta, rod.series_below, rod.rate, rate_coef)
+    for k in range(h.shape[0]):
+        c2, theta = magnus_interval(
+            h[k], magnus_c, Phi_zanna[k], xi_star_zanna[k], q, Omega, Omega_q, xi1, xi2, ad1, ad2
+        )
+        coefficients(theta, SERIES_BELOW, EXP_TABLE, exp_coef)
+        coefficients(theta, SERIES_BELOW, TAN_TABLE, tan_coef)
+        coefficients(theta, SERIES_BELOW, RATE_TABLE, rate_coef)
         ad(Omega, A)
         # S = T Ω_q = Ω_q + Σ_k t_k ad^k Ω_q by a chain of sparse products (T itself is never formed)
         S[:] = Omega_q
@@ -244,8 +251,8 @@ def inverse_dynamics(q, qd, qdd, tensions, packed, g, J, out):
         advance(k, Omega, exp_coef, S, g, J, G, Ad_inv, AdJ)
         # vector rates
         mv(Omega_q, qd, Od)
-        mv(rod.Phi_zanna[k, 0], qd, x1)
-        mv(rod.Phi_zanna[k, 1], qd, x2)
+        mv(Phi_zanna[k, 0], qd, x1)
+        mv(Phi_zanna[k, 1], qd, x2)
         ad(x1, A_dot)
         mv(A_dot, x2, z)
         z *= 2.0 * c2  # Ω̇_q q̇
@@ -290,20 +297,22 @@ def inverse_dynamics(q, qd, qdd, tensions, packed, g, J, out):
                 b1[r] = b2[r]
                 a1[r] += tan_coef[power] * b2[r]
         Jdv[k + 1] += a1
+    K, D = rod.K, rod.D
     for i in range(n):
         acc = 0.0
         for c in range(n):
-            acc += rod.D[i, c] * qd[c] + rod.K[i, c] * q[c]
+            acc += D[i, c] * qd[c] + K[i, c] * q[c]
         out[i] = acc
     eta, accel, wrench, Meta, ad_eta = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros((6, 6))
-    for index in range(rod.massive.shape[0]):
-        node = rod.massive[index]
-        Jn, Mn = J[node], rod.node_inertia[index]
+    massive, node_inertia, gravity = rod.massive, rod.node_inertia, rod.gravity
+    for index in range(massive.shape[0]):
+        node = massive[index]
+        Jn, Mn = J[node], node_inertia[index]
         mv(Jn, qd, eta)
         mv(Jn, qdd, accel)
         accel += Jdv[node]
         for r in range(3):  # minus the gravity acceleration [0; Rᵀ g]
-            accel[3 + r] -= gravity_in_section(g[node], rod.gravity, r)
+            accel[3 + r] -= gravity_in_section(g, node, gravity, r)
         mv(Mn, accel, wrench)
         mv(Mn, eta, Meta)
         ad(eta, ad_eta)
@@ -317,9 +326,10 @@ def inverse_dynamics(q, qd, qdd, tensions, packed, g, J, out):
             for r in range(6):
                 acc += Jn[r, i] * wrench[r]
             out[i] += acc
+    w_g, A_t, A_Phi, d_prime = rod.w_g, rod.A_t, rod.A_Phi, rod.d_prime
     strain = gauss_strains(rod.Phi_g, rod.xi_g, q)
     u = np.zeros(3)
-    for t in range(rod.A_t.shape[0]):  # −B τ = + Σ_g w τ (AΦ)ᵀ u/|u|
-        for k in range(rod.w_g.shape[0]):
-            norm = tendon_tangent(rod.A_t[t, k], rod.d_prime[t, k], strain[k], u)
-            add_tendon_force(rod.A_Phi[t, k], u, rod.w_g[k] * tensions[t] / norm, out)
+    for t in range(A_t.shape[0]):  # −B τ = + Σ_g w τ (AΦ)ᵀ u/|u|
+        for k in range(w_g.shape[0]):
+            norm = tendon_tangent(A_t[t, k], d_prime[t, k], strain[k], u)
+            add_tendon_force(A_Phi[t, k], u, w_g[k] * tensions[t] / norm, out)

@@ -3,14 +3,16 @@ matrix products, and the Magnus step over one interval of the rod.
 
 Each is the formula of its numpy counterpart (``se3``, ``kinematics``; cited in each docstring), written as
 loops that write into arrays the caller owns, so that a kernel's pass over the rod allocates nothing per
-interval. The closed forms and series come from se3's coefficient tables (``kernels_arrays.RodArrays``), so
-both paths evaluate the same ones. Imported only where numba is (``compiled``).
+interval. The closed forms and series are se3's own coefficient tables (``SERIES_BELOW``, ``EXP_TABLE``, ...),
+so both paths evaluate the same ones. Imported only where numba is (``compiled``).
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+
+from . import se3
 
 jit = numba.njit(cache=True, fastmath=False, nogil=True)
 # The helpers that give a kernel its structure (one call site or two each) are inlined into it by numba: a
@@ -22,6 +24,20 @@ helper = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 # so the kernels stop there; from 0.2 rad to se3._SERIES_BELOW they take all of se3's terms.
 SHORT_SERIES_BELOW = 0.2
 SHORT_SERIES_TERMS = 6
+
+
+def coefficient_table(table) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One of se3's coefficient tables as ``coefficients`` takes it: (closed, series, powers)."""
+    return (np.ascontiguousarray(table.closed), np.ascontiguousarray(table.series), table.powers.copy())
+
+
+# se3's switch and tables, which numba compiles into the kernels as constants (it treats globals so; the
+# digest of ``compiled.KERNEL_SOURCES`` holds se3.py, so that a change there compiles them afresh): passed
+# as arguments they would cost nine more arrays to unbox at every call.
+SERIES_BELOW = se3._SERIES_BELOW  # rad
+EXP_TABLE = coefficient_table(se3._EXP)  # a, b, c of exp(Ω̂)
+TAN_TABLE = coefficient_table(se3._TAN)  # t₁..t₄ of the tangent operator T(Ω)
+RATE_TABLE = coefficient_table(se3._TAN_RATE)  # t_k'(θ)/θ, for Ṫ
 
 
 @jit
