@@ -20,8 +20,20 @@ import numpy as np
 from .kinematics import _MAGNUS_C
 
 
+class TendonArrays(NamedTuple):
+    """The strain basis and the tendons' geometry at the Gauss points (G points, nt tendons, n DOF): all that
+    ``kernels_rod.tendon_lengths`` needs, so it unboxes only these at a call."""
+
+    Phi_g: np.ndarray  # (G, 6, n) Φ at the Gauss points
+    xi_g: np.ndarray  # (G, 6) ε* at the Gauss points
+    w_g: np.ndarray  # (G,) Gauss weights, m
+    A_t: np.ndarray  # (nt, G, 3, 6) A = [−d̂, I₃] of each tendon: its tangent is u = A ε + d′
+    A_Phi: np.ndarray  # (nt, G, 3, n) A Φ
+    d_prime: np.ndarray  # (nt, G, 3) d′(X), 1 (m/m)
+
+
 class RodArrays(NamedTuple):
-    """A model's constant arrays (K intervals, N = K + 1 nodes, G Gauss points, nt tendons, n DOF)."""
+    """A model's constant arrays (K intervals, N = K + 1 nodes, n DOF)."""
 
     h: np.ndarray  # (K,) interval lengths, m
     Phi_zanna: np.ndarray  # (K, 2, 6, n) the strain basis Φ at the two Zanna points of each interval
@@ -30,22 +42,29 @@ class RodArrays(NamedTuple):
     massive: np.ndarray  # (nm,) indices of the nodes with inertia
     node_inertia: np.ndarray  # (nm, 6, 6) their lumped spatial inertia, kg and kg·m² (rod and bodies)
     gravity: np.ndarray  # (3,) m/s² in the base frame
-    Phi_g: np.ndarray  # (G, 6, n) Φ at the Gauss points
-    xi_g: np.ndarray  # (G, 6) ε* at the Gauss points
-    w_g: np.ndarray  # (G,) Gauss weights, m
-    A_t: np.ndarray  # (nt, G, 3, 6) A = [−d̂, I₃] of each tendon: its tangent is u = A ε + d′
-    A_Phi: np.ndarray  # (nt, G, 3, n) A Φ
-    d_prime: np.ndarray  # (nt, G, 3) d′(X), 1 (m/m)
+    tendons: tuple  # a TendonArrays as a plain tuple (unpacked in a kernel by TendonArrays(*rod.tendons))
     K: np.ndarray  # (n, n) stiffness, generalised units
     D: np.ndarray  # (n, n) damping, = t_d K
+
+
+def _plain(arrays: tuple) -> tuple:
+    return tuple(np.ascontiguousarray(value) if isinstance(value, np.ndarray) else value for value in arrays)
 
 
 def pack(*, grid, tendon_set, massive, node_inertia, gravity, K, D) -> tuple:
     """The plain tuple the kernels take, from a ``kinematics.RodGrid``, a ``tendons.TendonSet`` on its
     Gauss points and the model's lumped inertia, gravity, K and D (keywords only). Every array C-contiguous,
     the one layout the kernels are compiled for (another would compile a new specialisation, for seconds,
-    at run time)."""
+    at run time). ``RodArrays(*pack(...)).tendons`` is what ``tendon_lengths`` takes."""
     gauss = grid.gauss
+    tendons = TendonArrays(
+        Phi_g=grid.Phi[gauss],
+        xi_g=grid.xi_star[gauss],
+        w_g=tendon_set.weights,
+        A_t=tendon_set.A,
+        A_Phi=tendon_set.A_Phi,
+        d_prime=tendon_set.d_prime,
+    )
     arrays = RodArrays(
         h=grid.h,
         Phi_zanna=grid.Phi_zanna,
@@ -54,13 +73,8 @@ def pack(*, grid, tendon_set, massive, node_inertia, gravity, K, D) -> tuple:
         massive=massive,
         node_inertia=node_inertia,
         gravity=gravity,
-        Phi_g=grid.Phi[gauss],
-        xi_g=grid.xi_star[gauss],
-        w_g=tendon_set.weights,
-        A_t=tendon_set.A,
-        A_Phi=tendon_set.A_Phi,
-        d_prime=tendon_set.d_prime,
+        tendons=_plain(tendons),
         K=K,
         D=D,
     )
-    return tuple(np.ascontiguousarray(value) if isinstance(value, np.ndarray) else value for value in arrays)
+    return _plain(arrays)

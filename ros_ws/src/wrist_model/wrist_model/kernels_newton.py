@@ -63,7 +63,8 @@ def theta_newton(
     energy between q_n and q_{n+1} = q_n + h v_θ (``spring_tension``), is written into ``tensions`` (the
     others' stay as given). The argument order is the one ``integrators`` passes, ending in
     ``RodModel.compiled_arguments()``."""
-    D = RodArrays(*packed).D
+    rod = RodArrays(*packed)
+    D, tendons = rod.D, rod.tendons
     n = q.shape[0]
     out, q_t, a = np.zeros(n), np.zeros(n), np.zeros(n)
     n_tendons = tensions.shape[0]
@@ -72,12 +73,12 @@ def theta_newton(
     for t in range(n_tendons):
         elastic = elastic or stiffness[t] > 0.0
     if elastic:
-        tendon_lengths(q, packed, start_lengths)
+        tendon_lengths(q, tendons, start_lengths)
     for iteration in range(max_iterations):
         for i in range(n):
             q_t[i] = q[i] + step * v_t[i]  # q_{n+1} first, for the tendon lengths at the step's end
         if elastic:
-            tendon_lengths(q_t, packed, lengths)
+            tendon_lengths(q_t, tendons, lengths)
             for t in range(n_tendons):
                 if stiffness[t] > 0.0:
                     tensions[t] = spring_tension(

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels_arrays import RodArrays
+from .kernels_arrays import RodArrays, TendonArrays
 from .kernels_se3 import (
     EXP_TABLE,
     RATE_TABLE,
@@ -130,11 +130,12 @@ def kinematics(q, directions, packed, g, J, J_dot):
 
 
 @jit
-def tendon_lengths(q, packed, out):
-    """l = Σ_g w_g |A ε_g + d′| per tendon, m (``tendons.TendonSet.lengths``)."""
-    rod = RodArrays(*packed)
-    w_g, A_t, d_prime = rod.w_g, rod.A_t, rod.d_prime
-    strain = gauss_strains(rod.Phi_g, rod.xi_g, q)
+def tendon_lengths(q, packed_tendons, out):
+    """l = Σ_g w_g |A ε_g + d′| per tendon, m (``tendons.TendonSet.lengths``); ``packed_tendons`` is the
+    ``tendons`` of the packed RodArrays."""
+    tendons = TendonArrays(*packed_tendons)
+    w_g, A_t, d_prime = tendons.w_g, tendons.A_t, tendons.d_prime
+    strain = gauss_strains(tendons.Phi_g, tendons.xi_g, q)
     u = np.zeros(3)
     out[:] = 0.0
     for t in range(A_t.shape[0]):
@@ -193,8 +194,9 @@ def assemble(q, qd, packed, g, J, J_dot, M, C, F, B, lengths):
             if w != 0.0:
                 for i in range(n):
                     F[i] += Jn[r, i] * w
-    w_g, A_t, A_Phi, d_prime = rod.w_g, rod.A_t, rod.A_Phi, rod.d_prime
-    strain = gauss_strains(rod.Phi_g, rod.xi_g, q)
+    tendons = TendonArrays(*rod.tendons)
+    w_g, A_t, A_Phi, d_prime = tendons.w_g, tendons.A_t, tendons.A_Phi, tendons.d_prime
+    strain = gauss_strains(tendons.Phi_g, tendons.xi_g, q)
     u = np.zeros(3)
     for t in range(A_t.shape[0]):
         total = 0.0
@@ -326,8 +328,9 @@ def inverse_dynamics(q, qd, qdd, tensions, packed, g, J, out):
             for r in range(6):
                 acc += Jn[r, i] * wrench[r]
             out[i] += acc
-    w_g, A_t, A_Phi, d_prime = rod.w_g, rod.A_t, rod.A_Phi, rod.d_prime
-    strain = gauss_strains(rod.Phi_g, rod.xi_g, q)
+    tendons = TendonArrays(*rod.tendons)
+    w_g, A_t, A_Phi, d_prime = tendons.w_g, tendons.A_t, tendons.A_Phi, tendons.d_prime
+    strain = gauss_strains(tendons.Phi_g, tendons.xi_g, q)
     u = np.zeros(3)
     for t in range(A_t.shape[0]):  # −B τ = + Σ_g w τ (AΦ)ᵀ u/|u|
         for k in range(w_g.shape[0]):

@@ -193,6 +193,7 @@ class RodModel:
             K=self.K,
             D=self.D,
         )
+        self._kernel_tendons = kernels_arrays.RodArrays(*self._kernel_arrays).tendons
         self._workspace = (np.empty((grid.n_nodes, 4, 4)), np.empty((grid.n_nodes, 6, self.n_dof)))  # g, J
         self._built = True
         if self.use_compiled is None:
@@ -283,7 +284,7 @@ class RodModel:
         ts = self.tendon_set
         if self.compiled_now():
             out = np.empty(ts.n)
-            compiled.tendon_lengths(q, self._kernel_arrays, out)
+            compiled.tendon_lengths(q, self._kernel_tendons, out)
             return out
         return ts.lengths(self.gauss_strain(q))
 
