@@ -2,9 +2,10 @@
 
 Decides this process's numerics path the way every process does (``compiled.path()``): the kernels are
 compiled for the argument types the models use, or loaded if the cache already holds them, into numba's
-cache next to ``compiled.py`` (``__pycache__``; with colcon's ``--symlink-install`` the source tree's, the
-one the nodes load). Prints one line; exits 1 when the kernels do not compile (the processes would then
-use numpy), 0 otherwise, also when numba is absent or WRIST_MODEL_COMPILED=0 (nothing to compile).
+cache next to the kernel modules (``kernels_*.py``; ``__pycache__``, with colcon's ``--symlink-install`` the
+source tree's, the one the nodes load). Prints one line; exits 1 when the kernels do not compile (the
+processes would then use numpy), 0 otherwise, also when numba is absent or WRIST_MODEL_COMPILED=0 (nothing
+to compile).
 """
 
 from __future__ import annotations
