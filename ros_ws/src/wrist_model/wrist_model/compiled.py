@@ -58,9 +58,10 @@ if not DISABLED:
 # The kernels exist (numba imported); whether the process uses them is ``path()``.
 AVAILABLE = numba is not None
 KERNELS = ("kinematics", "assemble", "inverse_dynamics", "theta_newton", "tendon_lengths")
-# Every module whose source the compiled kernels depend on (the digest of the cache's sources).
-KERNEL_MODULES = ("kernels_arrays", "kernels_se3", "kernels_rod", "kernels_newton")  # the numba code
-KERNEL_SOURCES = (*KERNEL_MODULES, "se3")  # and the modules whose values it compiles in
+# What the kernels are compiled from: their own modules, and se3, whose tables they compile in as constants.
+# A digest of these sources is kept next to numba's cache (``forget_stale_kernels``).
+KERNEL_MODULES = ("kernels_arrays", "kernels_se3", "kernels_rod", "kernels_newton")
+KERNEL_SOURCES = (*KERNEL_MODULES, "se3")
 _DIGEST_FILE = "wrist_model_kernels.sha256"
 
 
