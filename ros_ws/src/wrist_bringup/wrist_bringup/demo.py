@@ -226,11 +226,13 @@ class DemoProbe:
             return max(self.recording.truth, default=0) / NS
 
     # -- the rig --------------------------------------------------------------------------------------
-    def pause(self, pause: bool, deadline: float) -> float | None:
-        """Pause (True: returns the sim time it stopped at) or run the rig (False)."""
+    def pause(self, pause: bool, deadline: float, check=lambda: None) -> float | None:
+        """Pause (True: returns the sim time it stopped at) or run the rig (False); ``check()`` raises when
+        waiting on is pointless (a node of the graph has exited)."""
         from std_srvs.srv import SetBool
 
         while time.monotonic() < deadline:
+            check()
             if not self.pause_client.wait_for_service(timeout_sec=0.5):
                 continue
             future = self.pause_client.call_async(SetBool.Request(data=pause))
@@ -311,20 +313,24 @@ def run_graph(
     probe = DemoProbe(domain_id, args.mcap_directory / f"{controller}-{plant}.mcap")
     exit_codes: dict[str, int | None] = {}
     wall_start = time.monotonic()
+
+    def nodes_alive() -> None:
+        dead = [c.name for c in processes.children if processes.returncode(c.name) is not None]
+        if dead:
+            raise RunDegradedError(f"node(s) {dead} exited during the run")
+
     try:
-        paused_at = probe.pause(True, time.monotonic() + 300.0)
+        paused_at = probe.pause(True, time.monotonic() + 300.0, check=nodes_alive)
         program = build_program(
             segments, np.deg2rad(args.amplitude_deg), args.duration, args.settle, args.rest, paused_at + 0.01
         )
         probe.send_program(program, time.monotonic() + 30.0)
-        probe.pause(False, time.monotonic() + 30.0)
+        probe.pause(False, time.monotonic() + 30.0, check=nodes_alive)
         run_start = time.monotonic()
         last_print = run_start
         end = program.end + 0.05
         while probe.latest_truth() < end:
-            dead = [c.name for c in processes.children if processes.returncode(c.name) is not None]
-            if dead:
-                raise RunDegradedError(f"node(s) {dead} exited during the run")
+            nodes_alive()
             now = time.monotonic()
             if now - last_print > 5.0:
                 sim_t = probe.latest_truth()
