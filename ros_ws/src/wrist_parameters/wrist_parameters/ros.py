@@ -25,6 +25,7 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rclpy.exceptions import InvalidParameterTypeException
 
 from .specs import ParameterSet, ParameterSpec, Rule, load_defaults
 
@@ -69,7 +70,15 @@ def declare_specs(node, specs: Iterable[ParameterSpec], defaults: Mapping[str, A
     specs = tuple(specs)
     for spec in specs:
         if not node.has_parameter(spec.name):
-            node.declare_parameter(spec.name, spec.coerce(defaults[spec.name]), descriptor(spec))
+            try:
+                node.declare_parameter(spec.name, spec.coerce(defaults[spec.name]), descriptor(spec))
+            except InvalidParameterTypeException as error:
+                # A params file or -p value of another type (YAML's [10, 10] is an integer array): the nodes
+                # say so and stop ("cannot start: ..."), not a traceback.
+                raise ValueError(
+                    f"parameter {spec.name}: {error.args[0] if error.args else error}; expected a {spec.kind} "
+                    f"value like {spec.coerce(defaults[spec.name])!r} (write floats with a decimal point)"
+                ) from None
     return {spec.name: spec.plain(node.get_parameter(spec.name).value) for spec in specs}
 
 
