@@ -1,4 +1,5 @@
-"""The five node executables exist, start on sim time, join the graph and stop cleanly on SIGINT."""
+"""The five node executables exist, start on sim time, join the graph and stop cleanly on SIGINT within 2 s
+(issue 11; a first start, with the kernels still compiling, is tests/test_cold_start.py)."""
 
 from __future__ import annotations
 
@@ -22,5 +23,5 @@ def test_node_starts_and_stops_cleanly_on_sim_time(package, executable, launch_n
     process = launch_node(package, executable, parameters=parameters, name=name)
     ros_node.wait_for_node(name, timeout=30.0, process=process)
     assert process.alive, process.log()
-    assert process.stop(timeout=15.0) == 0, process.log()
+    assert process.stop(timeout=2.0) == 0, process.log()  # SIGKILL after 2 s would give -9
     assert "Traceback" not in process.log()
