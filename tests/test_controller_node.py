@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 
+import numpy as np
 from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray
 from harness import wait_until
@@ -389,3 +390,41 @@ def test_the_state_says_the_mode_it_is_really_in_from_the_start(launch_node, ros
         return len(recent) == 5 and all(s.mode == "computed_torque" for s in recent)
 
     wait_until(following_again, 20.0, "the law again after the hold is released", interval=0.02)
+
+
+def test_an_infeasible_reference_is_made_a_feasible_motion_within_the_range(launch_node, ros_node):
+    """Issue 13, finding 4: references were checked at their points only. A point velocity of 1e6 rad/s put the
+    desired flexion at 8,480,541°, and 0 -> 50° in 10 ms peaked the wrist at 53.98°. The governor now makes any
+    reference the fastest motion within max_rate and max_acceleration, and never beyond the ±50° range."""
+    process = launch_node("wrist_control", "controller_node")
+    states = ros_node.collect(ControllerState, "/wrist/controller_state", qos=1000)
+    feedback = ros_node.publisher(JointState, "/wrist/joint_states")
+    reference = ros_node.publisher(JointTrajectory, "/wrist/reference")
+    ros_node.wait_for_subscribers(feedback, timeout=30.0)
+    ros_node.wait_for_subscribers(reference, timeout=30.0)
+    _feed(ros_node, feedback, states, "the first measured pose held", predicate=lambda s: s.desired_positions)
+    limit = math.radians(50.0)
+    points = [
+        JointTrajectoryPoint(
+            positions=[0.0, 0.0], velocities=[1e6, 0.0], time_from_start=Duration(nanosec=0)
+        ),
+        JointTrajectoryPoint(
+            positions=[limit, 0.0], velocities=[0.0, 0.0], time_from_start=Duration(nanosec=10_000_000)
+        ),  # 10 ms
+    ]
+    reference.publish(JointTrajectory(joint_names=JOINTS, points=points))
+    seen = len(states.snapshot())
+
+    def arrived():
+        feedback.publish(_joint_state(ros_node))
+        recent = [s for s in states.snapshot()[seen:] if s.desired_positions]
+        return recent if recent and abs(recent[-1].desired_positions[0] - limit) < 1e-6 else None
+
+    moved = wait_until(arrived, 30.0, "the desired flexion at the reference's 50°", interval=0.01)
+    desired = np.array([s.desired_positions[0] for s in moved])
+    rates = np.array([s.desired_velocities[0] for s in moved])
+    assert np.all(np.abs(desired) <= limit + 1e-9), (
+        f"desired flexion peaked at {np.degrees(desired.max()):.2f}°"
+    )
+    assert np.all(np.abs(rates) <= 1.0 + 1e-9), f"desired rate peaked at {np.abs(rates).max():.3f} rad/s"
+    assert process.alive
