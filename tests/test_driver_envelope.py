@@ -17,7 +17,7 @@ from harness import wait_until
 
 rclpy = pytest.importorskip("rclpy")
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
-from test_driver_node import TENDONS, Driver  # noqa: E402
+from test_driver_node import MICROSTEPS_PER_REV, TENDONS, Driver  # noqa: E402
 
 from wrist_driver.emulator import DeviceEmulator  # noqa: E402
 from wrist_interfaces.msg import TendonCommand  # noqa: E402
@@ -31,7 +31,7 @@ SIM_MAPPING = {
     "tendon_compliance": COMPLIANCE,
     "max_speed": 6.0,
 }
-STEPS_PER_RADIAN = 1600 / (2 * math.pi)
+STEPS_PER_RADIAN = MICROSTEPS_PER_REV / (2 * math.pi)
 
 
 class RecordingEmulator(DeviceEmulator):

@@ -23,9 +23,15 @@ from wrist_interfaces.msg import TendonCommand  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ros_ws" / "src" / "wrist_driver" / "test"))
 from firmware_host import HostFirmware, SimulatedMega  # noqa: E402
-from test_driver_node import REACHES, TEST_MAPPING, lifecycle_state  # noqa: E402
+from test_driver_node import (  # noqa: E402
+    MICROSTEPS_PER_REV,
+    REACHES,
+    STEPS_PER_METRE,
+    TEST_MAPPING,
+    lifecycle_state,
+)
 
-STEPS_PER_METRE = 1600 / (2 * math.pi * 0.006)  # TEST_MAPPING's 6 mm spool, 1600 microsteps/rev
+from wrist_driver.device_model import FIRMWARE_VERSION  # noqa: E402
 
 
 @pytest.fixture(params=["host_core", "simulated_mega"])
@@ -81,7 +87,7 @@ def test_driver_moves_the_firmware_steppers_to_the_commanded_steps(launch_node, 
     commands.publish(message)
 
     want_steps = [round((0.1 - length) * STEPS_PER_METRE) for length in lengths.values()]
-    want_angles = [steps * 2 * math.pi / 1600 for steps in want_steps]
+    want_angles = [steps * 2 * math.pi / MICROSTEPS_PER_REV for steps in want_steps]
     motor_state.wait_for(
         predicate=lambda m: (
             all(abs(a - b) < 1e-9 for a, b in zip(m.position, want_angles, strict=True))
@@ -91,7 +97,7 @@ def test_driver_moves_the_firmware_steppers_to_the_commanded_steps(launch_node, 
     )
 
     version = wait_until(lambda: driver_status(diagnostics, "firmware_version"), 10.0, "firmware version")
-    assert version == "1.2.0"
+    assert version == ".".join(map(str, FIRMWARE_VERSION))  # config.h's, as the emulator reports it
 
 
 def test_command_rates_move_the_firmware_steppers_along_until_the_lead_ends(launch_node, ros_node, firmware):
@@ -117,7 +123,7 @@ def test_command_rates_move_the_firmware_steppers_along_until_the_lead_ends(laun
     velocities = [round(-rate * STEPS_PER_METRE * 1000) for rate in rates]
     held = [s + int(v * lead_ms / 1_000_000) for s, v in zip(steps, velocities, strict=True)]
     assert held != steps
-    want_angles = [s * 2 * math.pi / 1600 for s in held]
+    want_angles = [s * 2 * math.pi / MICROSTEPS_PER_REV for s in held]
     motor_state.wait_for(
         predicate=lambda m: (
             all(abs(a - b) < 1e-9 for a, b in zip(m.position, want_angles, strict=True))

@@ -18,6 +18,7 @@ from lifecycle_msgs.msg import Transition  # noqa: E402
 from lifecycle_msgs.srv import ChangeState  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
+from wrist_driver.device_model import DeviceConfig  # noqa: E402
 from wrist_driver.emulator import DeviceEmulator, Faults  # noqa: E402
 from wrist_interfaces.msg import TendonCommand  # noqa: E402
 
@@ -33,11 +34,13 @@ REACHES = {
     Transition.TRANSITION_ACTIVE_SHUTDOWN: "finalized",
 }
 TENDONS = ["tendon_1", "tendon_2", "tendon_3", "tendon_4", "tendon_5"]
-# The mapping these tests' arithmetic uses (6 mm spool, 1600 microsteps/rev, zero lengths 0.1 m at 2 N,
-# inextensible), given as overrides: the driver's own defaults come from wrist_model's wrist.yaml
-# (tests/test_description_agreement.py checks those).
+# The mapping these tests' arithmetic uses (6 mm spool, zero lengths 0.1 m at 2 N, inextensible), given as
+# overrides: the driver's own defaults come from wrist_model's wrist.yaml (tests/test_description_agreement.py
+# checks those). Its microsteps/rev is the description's, which the firmware's (DeviceConfig, config.h: 3200)
+# must equal or the handshake fails.
 TEST_MAPPING = {"spool_radius": 0.006, "zero_lengths": [0.1] * 4, "tendon_compliance": 0.0}
-STEPS_PER_METRE = 1600 / (2 * math.pi * 0.006)
+MICROSTEPS_PER_REV = DeviceConfig().microsteps_per_rev
+STEPS_PER_METRE = MICROSTEPS_PER_REV / (2 * math.pi * 0.006)
 
 
 @pytest.fixture
@@ -164,7 +167,7 @@ def test_command_rates_move_the_targets_and_the_motors_hold_after_the_lead(drive
 def test_motor_state_reports_shaft_angles_of_the_device(driver, emulator):
     driver.activate()
     driver.send([0.095, 0.1, 0.1, 0.1, 0.1])
-    want = expected_steps([0.095])[0] * 2 * math.pi / 1600
+    want = expected_steps([0.095])[0] * 2 * math.pi / MICROSTEPS_PER_REV
     messages = driver.motor_state.wait_for(
         predicate=lambda m: abs(m.position[0] - want) < 1e-9 and m.velocity[0] == 0.0, timeout=10.0
     )

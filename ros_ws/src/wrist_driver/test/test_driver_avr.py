@@ -11,7 +11,7 @@ sys.path.insert(0, str(Path(__file__).parent / "vectors"))
 from firmware_host import run_avr
 from vector_format import VECTORS, unhex
 
-from wrist_driver.device_model import FIRST_BOOT_ID
+from wrist_driver.device_model import FIRST_BOOT_ID, DeviceConfig
 from wrist_driver.framing import FrameParser, encode_frame
 from wrist_driver.messages import (
     HelloReply,
@@ -58,12 +58,15 @@ def test_avr_build_reports_its_constants_in_the_handshake(tmp_path):
     run = run_avr([(10.0, encode_frame(MsgType.HELLO, 1, encode_hello()))], 20, tmp_path)
     frame = FrameParser().feed(run.frames[0][1])[0]
     hello = HelloReply.decode(frame.body)
+    # config.h's constants are DeviceConfig's defaults (the emulator's): the two must not drift apart
+    config = DeviceConfig()
     assert (hello.motor_count, hello.microsteps_per_rev, hello.watchdog_ms, hello.max_step_rate) == (
-        4,
-        1600,
-        200,
-        5000,
+        config.motor_count,
+        config.microsteps_per_rev,
+        config.watchdog_ms,
+        config.max_step_rate,
     )
+    assert hello.firmware_version == config.firmware_version
     # simavr starts with an erased EEPROM: the boot counter's first boot, as on a freshly flashed board
     assert hello.boot_id == FIRST_BOOT_ID
 

@@ -8,6 +8,7 @@ from wrist_driver.commands import CommandEnvelope, decide
 from wrist_driver.mapping import MotorMapping
 
 MAPPING = MotorMapping()
+STEPS_PER_RADIAN = MAPPING.microsteps_per_rev / (2 * math.pi)
 NAMES = ["tendon_1", "tendon_2", "tendon_3", "tendon_4", "tendon_5"]
 
 
@@ -69,9 +70,9 @@ def test_empty_rates_make_a_fixed_target():
 
 
 def test_rates_become_motor_velocities_in_millisteps_per_second_in_any_name_order():
-    # tendon_5 (motor 4) shortens at 6 mm/s on the 6 mm spool: +1 rad/s = 1600 / 2π steps/s
+    # tendon_5 (motor 4) shortens at 6 mm/s on the 6 mm spool: +1 rad/s = N / 2π steps/s (N microsteps/rev)
     decision = command(names=list(reversed(NAMES)), length_rates=[-0.006, 0.0, 0.0, 0.0, 0.0])
-    assert decision.velocities == (0, 0, 0, round(1600 / (2 * math.pi) * 1000))
+    assert decision.velocities == (0, 0, 0, round(STEPS_PER_RADIAN * 1000))
     assert decision.limited == ()
 
 
@@ -80,11 +81,11 @@ def test_tension_rates_move_the_spools_only_through_the_tendon_compliance():
     mapping = MotorMapping(tendon_compliance=1e-4)
     compliant = command(tension_rates=[100.0] * 5, mapping=mapping)
     assert stiff.velocities == (0, 0, 0, 0)
-    assert compliant.velocities == (round(0.01 / 0.006 * 1600 / (2 * math.pi) * 1000),) * 4
+    assert compliant.velocities == (round(0.01 / 0.006 * STEPS_PER_RADIAN * 1000),) * 4
 
 
 def test_a_velocity_beyond_max_speed_is_limited_to_it_and_named():
-    decision = command(length_rates=[-1.0, 0.0, 0.0, 0.0, 1.0])  # 1 m/s: far beyond 4π rad/s
+    decision = command(length_rates=[-1.0, 0.0, 0.0, 0.0, 1.0])  # 1 m/s: far beyond max_speed (3π rad/s)
     limit = MAPPING.speed_limit_steps() * 1000
     assert decision.accepted
     assert decision.velocities == (limit, 0, 0, -limit)

@@ -63,7 +63,8 @@ def connection(emulator):
 
 def test_handshake_reports_the_firmware_constants(link):
     hello = link.hello()
-    assert (hello.protocol_version, hello.motor_count, hello.microsteps_per_rev) == (3, 4, 1600)
+    assert (hello.protocol_version, hello.motor_count) == (3, 4)
+    assert hello.microsteps_per_rev == DeviceConfig().microsteps_per_rev  # config.h's, 3200
     assert hello.motion_lead_ms == 50
 
 
@@ -273,10 +274,10 @@ def test_handshake_keeps_trying_through_the_boot_after_a_reset_on_open():
 
 
 def test_a_microstep_mismatch_fails_the_connection_naming_both_values(emulator):
-    connection = DeviceConnection(
-        ConnectionSettings(port=emulator.port), MotorMapping(microsteps_per_rev=3200)
-    )
-    with pytest.raises(DeviceConnectionError, match=r"1600 microsteps/rev.*3200"):
+    firmware = DeviceConfig().microsteps_per_rev
+    mapping = MotorMapping(microsteps_per_rev=firmware // 2)  # DIP switches at half: 8 microsteps, not 16
+    connection = DeviceConnection(ConnectionSettings(port=emulator.port), mapping)
+    with pytest.raises(DeviceConnectionError, match=rf"{firmware} microsteps/rev.*{firmware // 2}"):
         connection.connect()
 
 

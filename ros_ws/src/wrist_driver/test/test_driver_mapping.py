@@ -18,7 +18,9 @@ def test_shortening_a_tendon_by_one_spool_circumference_is_one_revolution():
 
 
 def test_direction_and_zero_offset_apply_per_motor():
-    mapping = MotorMapping(directions=(1, -1, 1, -1), zero_offset_steps=(0, 0, 100, 100))
+    mapping = MotorMapping(
+        directions=(1, -1, 1, -1), zero_offset_steps=(0, 0, 100, 100), microsteps_per_rev=1600
+    )
     steps = mapping.steps_for_angles(np.full(4, 2 * math.pi))
     assert steps.tolist() == [1600, -1600, 1700, -1500]
 

@@ -16,6 +16,7 @@ sys.path.insert(0, str(Path(__file__).parent / "vectors"))
 from firmware_host import HostFirmware, build_host_binary
 from vector_format import VECTORS, run_file
 
+from wrist_driver.device_model import DeviceConfig
 from wrist_driver.link import DeviceLink
 
 
@@ -56,7 +57,12 @@ def test_host_firmware_moves_its_steppers_to_python_link_targets(host_firmware):
     link = DeviceLink(serial.Serial(host_firmware.port, 115200, timeout=0.005), reply_timeout=0.1)
     try:
         hello = link.hello()
-        assert (hello.motor_count, hello.microsteps_per_rev, hello.watchdog_ms) == (4, 1600, 200)
+        config = DeviceConfig()  # the emulator's constants, config.h's
+        assert (hello.motor_count, hello.microsteps_per_rev, hello.watchdog_ms) == (
+            config.motor_count,
+            config.microsteps_per_rev,
+            config.watchdog_ms,
+        )
         link.set_limits([4000] * 4, [40000] * 4)
         link.set_enable(True)
         link.set_targets([300, -200, 100, 0])

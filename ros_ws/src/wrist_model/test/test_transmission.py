@@ -33,7 +33,7 @@ def test_every_value_is_the_description_s_own(transmission):
     assert transmission["motor_tendons"] == [1, 2, 4, 5]  # 1-based: tendons 1, 2, 4, 5 (DESIGN.md §2)
     assert transmission["motor_tendons"] == [i + 1 for i in described.motor_tendons]
     assert transmission["spool_radius"] == described.spool_radius == 0.008
-    assert transmission["microsteps_per_rev"] == described.microsteps_per_rev == 1600
+    assert transmission["microsteps_per_rev"] == described.microsteps_per_rev == 3200
     assert transmission["zero_tension"] == described.pretension == 2.0
     assert transmission["tendon_compliance"] == 1.0 / described.tendon_stiffness
     assert transmission["max_speed"] == described.max_speed == 6.0
@@ -99,12 +99,12 @@ def test_the_plant_reads_the_same_description(model):
 
 def test_a_changed_description_changes_the_transmission(tmp_path, transmission):
     config = copy.deepcopy(load_config())
-    config["motors"].update(spool_radius=0.01, microsteps=16, tendon_stiffness=2000.0, pretension=3.0)
+    config["motors"].update(spool_radius=0.01, microsteps=32, tendon_stiffness=2000.0, pretension=3.0)
     path = tmp_path / "wrist.yaml"
     path.write_text(yaml.safe_dump(config))
     changed = load_rig_transmission(path)
     assert changed["spool_radius"] == 0.01
-    assert changed["microsteps_per_rev"] == 3200
+    assert changed["microsteps_per_rev"] == 6400
     assert changed["tendon_compliance"] == 1.0 / 2000.0
     assert changed["zero_tension"] == 3.0
     assert changed["zero_lengths"][0] < transmission["zero_lengths"][0]  # more pretension, more compression

@@ -8,12 +8,14 @@ namespace wrist {
 // 3: boot_id in HELLO_REPLY. 2: SET_MOTION (targets with a velocity) and motion_lead_ms in HELLO_REPLY.
 const uint8_t PROTOCOL_VERSION = 3;
 const uint8_t FIRMWARE_MAJOR = 1;
-const uint8_t FIRMWARE_MINOR = 2;
+const uint8_t FIRMWARE_MINOR = 3;  // 1.3.0: 3200 microsteps/rev (was 1600 in 1.2.0)
 const uint8_t FIRMWARE_PATCH = 0;
 
 const uint8_t MOTOR_COUNT = 4;
-// 200 full steps (1.8 deg) x 8 microsteps, as set on the DM542 DIP switches.
-const uint16_t MICROSTEPS_PER_REV = 1600;
+// 200 full steps (1.8 deg) x 16 microsteps: the DM542 DIP switches must be set to 3200 pulses/rev. 16, not
+// 8: quantisation at 1600/rev excited the wrist's ~7 Hz mode (wrist_model's wrist.yaml has the figures); the
+// host's mapping comes from that description and must match (the driver checks it against HELLO_REPLY).
+const uint16_t MICROSTEPS_PER_REV = 3200;
 // Motors are disabled when no valid frame arrived for longer than this (the issue asks for <= 250 ms).
 const uint16_t WATCHDOG_MS = 200;
 // One step pulse needs a high and a low timer tick: at most half the tick rate. At 10 kHz the step
