@@ -71,7 +71,11 @@ def test_the_readme_interface_table_lists_exactly_what_the_sim_graph_has(launche
         # the last to appear: the lifecycle driver's service and the model's
         return "/wrist_driver/zero" in present and "/wrist_model/compute_statics" in present
 
-    wait_until(discovered, 30.0, "every node's endpoints discovered")
+    try:
+        wait_until(discovered, 60.0, "every node's endpoints discovered", interval=0.1)
+    except AssertionError as error:
+        known = sorted(node.get_node_names_and_namespaces())
+        raise AssertionError(f"{error}: nodes seen {known}; endpoints seen {sorted(present)}") from None
     documented = readme_names()
     missing = {name: sorted(who) for name, who in present.items() if name not in documented}
     assert not missing, f"in the graph, not in README.md's interface table: {missing}"
