@@ -10,7 +10,9 @@ before ``rclpy.init``, so that
   signal only shut the context down: the compilation ran on for 17 s and the node then failed to create its
   services on the dead context, exit 1 with a traceback;
 - a SIGINT while the node is being built (after ``rclpy.init``, before it spins) is a stop too: rclpy then
-  raises "context is invalid" from whatever the constructor was creating.
+  raises "context is invalid" from whatever the constructor was creating;
+- so is a SIGINT whose KeyboardInterrupt lands inside one of rclpy's C calls, which re-raises it as another
+  error (a TypeError from ``deserialize_message``, caused by the KeyboardInterrupt).
 
 Anything else a node raises goes through unchanged.
 """
@@ -35,6 +37,18 @@ def _stopped_while_starting(error: BaseException) -> bool:
     )
 
 
+def _interrupted(error: BaseException) -> bool:
+    """The SIGINT's KeyboardInterrupt landed inside a C call, which turned it into another error (seen:
+    rclpy's deserialize_message raising "TypeError: Unable to convert function return value" from it)."""
+    seen = set()
+    while error is not None and id(error) not in seen:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        seen.add(id(error))
+        error = error.__cause__ or error.__context__
+    return False
+
+
 def start(main_path: str, args: list[str] | None = None) -> None:
     """Run ``main_path`` ("package.module:function") as the process's node (module docstring)."""
     try:
@@ -49,6 +63,6 @@ def start(main_path: str, args: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         sys.exit(0)
     except Exception as error:
-        if _stopped_while_starting(error):
+        if _stopped_while_starting(error) or _interrupted(error):
             sys.exit(0)
         raise
