@@ -16,20 +16,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from wrist_model.description import default_config_path
+from wrist_model.description import TRANSMISSION_SOURCES, default_config_path
 
-# Driver parameter -> the wrist.yaml entries it comes from (wrist_model.transmission.TRANSMISSION_SOURCES,
-# repeated here so that the names are known without loading the GVS model; a unit test keeps them equal).
-DESCRIBED = {
-    "motor_tendons": "motors.driven_tendons",
-    "spool_radius": "motors.spool_radius",
-    "microsteps_per_rev": "motors.step_angle, motors.microsteps",
-    "zero_lengths": "the statics of the whole description at motors.pretension",
-    "zero_tension": "motors.pretension",
-    "tendon_compliance": "1 / motors.tendon_stiffness",
-    "max_speed": "motors.max_speed",
-    "motor_torque": "motors.max_torque",
-}
+# Driver parameter -> the wrist.yaml entries it comes from (defined once, in the light description module).
+DESCRIBED = TRANSMISSION_SOURCES
 UNITS = {
     "spool_radius": " m",
     "zero_lengths": " m",

@@ -24,6 +24,18 @@ import yaml
 JOINT_NAMES = ("wrist_flexion", "wrist_deviation")
 TENDON_NAMES = ("tendon_1", "tendon_2", "tendon_3", "tendon_4", "tendon_5")
 MOTOR_NAMES = ("motor_1", "motor_2", "motor_3", "motor_4")
+# The rig's transmission (wrist_model.transmission derives the values) named as wrist_driver's parameters, and
+# the wrist.yaml entries each comes from: here, so the driver knows them without loading the GVS model.
+TRANSMISSION_SOURCES = {
+    "motor_tendons": "motors.driven_tendons",
+    "spool_radius": "motors.spool_radius",
+    "microsteps_per_rev": "motors.step_angle, motors.microsteps",
+    "zero_lengths": "the statics of the whole description at motors.pretension",
+    "zero_tension": "motors.pretension",
+    "tendon_compliance": "1 / motors.tendon_stiffness",
+    "max_speed": "motors.max_speed",
+    "motor_torque": "motors.max_torque",
+}
 
 
 def default_config_path() -> Path:

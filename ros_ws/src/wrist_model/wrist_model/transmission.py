@@ -11,20 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .description import MOTOR_NAMES, WristDescription
+from .description import MOTOR_NAMES, TRANSMISSION_SOURCES, WristDescription  # noqa: F401 - re-exported
 from .wrist import WristModel
-
-# The keys of rig_transmission(), named as wrist_driver's parameters, and where each comes from.
-TRANSMISSION_SOURCES = {
-    "motor_tendons": "motors.driven_tendons",
-    "spool_radius": "motors.spool_radius",
-    "microsteps_per_rev": "motors.step_angle, motors.microsteps",
-    "zero_lengths": "the statics of the whole description at motors.pretension",
-    "zero_tension": "motors.pretension",
-    "tendon_compliance": "1 / motors.tendon_stiffness",
-    "max_speed": "motors.max_speed",
-    "motor_torque": "motors.max_torque",
-}
 
 
 def pretension_equilibrium(model: WristModel) -> np.ndarray:
