@@ -739,3 +739,43 @@ def test_a_camera_that_stops_is_an_error_on_diagnostics_within_a_second(tracker,
     wait_until(
         recovered, 10.0, "the tracker's diagnostics out of ERROR once images come again", interval=0.05
     )
+
+
+def test_a_wrist_description_that_does_not_load_is_named_at_start_and_refused_at_run_time(
+    launch_node, ros_node, tmp_path
+):
+    """The tracker's discs come from the wrist description (wrist_config): a missing file stops the start with
+    its name and why; a bad one set at run time is refused with the reason and nothing changes."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParameters
+
+    missing = tmp_path / "no_such_wrist.yaml"
+    bad = launch_node(
+        "aruco_tracker", "tracker_node", name="bad_wrist", parameters={"wrist_config": str(missing)}
+    )
+    wait_until(lambda: not bad.alive, 30.0, "the tracker with a missing wrist_config to stop")
+    assert bad.popen.returncode == 2, bad.log()
+    assert f"wrist configuration {missing}: cannot be read" in bad.log()
+    assert "Traceback" not in bad.log()
+
+    launch_node("aruco_tracker", "tracker_node")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("geometry: {n_discs: 1}\n")
+    request = SetParameters.Request(
+        parameters=[
+            Parameter(
+                name="wrist_config",
+                value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(broken)),
+            )
+        ]
+    )
+    response = ros_node.call(SetParameters, "/aruco_tracker/set_parameters", request, timeout=30.0)
+    assert not response.results[0].successful
+    assert "n_discs must be >= 2" in response.results[0].reason, response.results[0].reason
+    values = ros_node.call(
+        GetParameters,
+        "/aruco_tracker/get_parameters",
+        GetParameters.Request(names=["wrist_config"]),
+        timeout=20.0,
+    )
+    assert values.values[0].string_value == ""
