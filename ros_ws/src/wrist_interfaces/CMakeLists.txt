@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TendonCommand.msg"
   "msg/ControllerState.msg"
   "msg/ModelEstimate.msg"
+  "msg/StateEstimate.msg"
   "srv/ComputeDynamics.srv"
   "srv/ComputeStatics.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs

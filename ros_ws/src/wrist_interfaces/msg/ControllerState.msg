@@ -6,6 +6,9 @@ std_msgs/Header header
 string mode
 # Stamp of the joint state (its camera image) this step used; zero when there was none.
 builtin_interfaces/Time feedback_stamp
+# Stamp of the motor state (/wrist/motor_state) the state estimator had fused by this step; zero when it
+# fused none (the estimator off, or no motor state yet).
+builtin_interfaces/Time motor_state_stamp
 # wrist_flexion, wrist_deviation.
 string[] joint_names
 float64[] desired_positions       # rad
