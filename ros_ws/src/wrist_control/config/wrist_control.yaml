@@ -47,6 +47,20 @@ wrist_controller:
     # "desired" along the desired motion (the tracking error at the image carried unchanged), "measured"
     # along its own measured rate (the tracker's rate is noisy), "none".
     feedback_prediction: desired
+    # State estimator (estimator.py): the camera's joint states (30 Hz, 50-83 ms late, ~0.03 deg of noise)
+    # fused in a Kalman filter per joint with the angles the spools' positions give through the model
+    # (the driver's /wrist/tendon_state, every control period): the motors carry the estimate between images,
+    # the images correct the motors' picture (tendon stretch, drift). The camera's raw joint states stay on
+    # /wrist/joint_states; the estimate is on /wrist/state_estimate with its covariance. Off: the camera's.
+    estimator: true
+    # Its noise model: one image's angle noise (rad), the spools' angles' noise (rad), the spectral densities
+    # of the unmodelled acceleration (rad^2/s^3) and of the drift between the spools' picture and the wrist
+    # (rad^2/s), and the gate (standard deviations) beyond which a camera angle is refused and counted.
+    estimator_camera_std: 0.0005
+    estimator_motor_std: 0.0002
+    estimator_acceleration_density: 4.0
+    estimator_bias_density: 0.000001
+    estimator_gate: 5.0
     # The driver's /wrist/motor_state older than this (s) means the commands do not reach the motors (driver
     # inactive, disconnected or dead): the loop holds its integrals, reports it, and on return re-plans from the
     # measured pose instead of jumping to where the reference went meanwhile. Its status arrives every 20 ms.

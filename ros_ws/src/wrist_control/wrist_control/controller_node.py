@@ -6,8 +6,6 @@ in the root namespace they are /wrist/joint_states, /wrist/tendon_command, /diag
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -23,9 +21,10 @@ from trajectory_msgs.msg import JointTrajectory
 
 from wrist_control.loop import ControlLoop
 from wrist_control.reference import ReferenceError, SampledReference
+from wrist_control.report import controller_report
 from wrist_control.settings import RULES, SPECS
 from wrist_control.trajectories import JOINT_NAMES
-from wrist_interfaces.msg import ControllerState, ModelEstimate, TendonCommand
+from wrist_interfaces.msg import ControllerState, ModelEstimate, StateEstimate, TendonCommand
 from wrist_parameters.ros import declare, package_defaults
 
 
@@ -53,18 +52,23 @@ class ControllerNode(Node):
             "references_superseded": 0,  # accepted, then replaced by a newer one before their end
             "references_lost": 0,  # reported lost by the middleware (never reached this node)
             "joint_states_refused": 0,
+            "tendon_states_refused": 0,
         }
         self.last_problem = ""
         self.last_result = None
         self.feedback_stamp = None  # builtin_interfaces/Time of the latest joint state
+        self.motor_state_stamp = None  # builtin_interfaces/Time of the latest tendon state fused
 
         # 1000 deep (10 s at 100 Hz): a reliable recorder that lags on a loaded machine loses no sample.
         self.command_publisher = self.create_publisher(TendonCommand, "wrist/tendon_command", 1000)
         self.state_publisher = self.create_publisher(ControllerState, "wrist/controller_state", 1000)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.estimate_publisher = self.create_publisher(ModelEstimate, "~/model_estimate", 10)
+        self.state_estimate_publisher = self.create_publisher(StateEstimate, "wrist/state_estimate", 1000)
         feedback = self.create_subscription(JointState, "wrist/joint_states", self.on_joint_state, 10)
         self.create_subscription(JointState, "wrist/motor_state", self.on_motor_state, 10)
+        # The spools' reeled-in cable per driven tendon (the driver's): the estimator's proprioception.
+        self.create_subscription(JointState, "wrist/tendon_state", self.on_tendon_state, 10)
         # Keep all: a burst of references is counted one by one (a KEEP_LAST queue overwrote the excess of a
         # 200-reference burst unseen, and the middleware reported none of it lost); a reliable publisher that
         # outruns the node is held back instead.
@@ -88,8 +92,14 @@ class ControllerNode(Node):
             post_callback=self.on_time_jump,
         )
         clock = "sim time (/clock)" if self.get_parameter("use_sim_time").value else "the wall clock"
+        estimator = (
+            f"fused with {self.resolve_topic_name('wrist/tendon_state')}"
+            if self.loop.estimator is not None
+            else "as measured (estimator off)"
+        )
         self.get_logger().info(
-            f"{self.loop.mode} at {self.parameters['rate']:g} Hz on {clock}; waiting for {feedback.topic_name} "
+            f"{self.loop.mode} at {self.parameters['rate']:g} Hz on {clock}; joint states {estimator}; "
+            f"waiting for {feedback.topic_name} "
             f"(then holding the first measured pose) and a {references.topic_name}; commanding on "
             f"{self.command_publisher.topic_name}"
         )
@@ -149,14 +159,38 @@ class ControllerNode(Node):
                 "joint_states_refused", "/wrist/joint_states: positions and velocities must be finite"
             )
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
-        if stamp > 0.0:
-            self.feedback_stamp = message.header.stamp
-        else:
-            stamp, self.feedback_stamp = self.now(), self.get_clock().now().to_msg()
-        self.loop.update_feedback(stamp, angles, rates)
+        header_stamp = message.header.stamp
+        if not stamp > 0.0:
+            stamp, header_stamp = self.now(), self.get_clock().now().to_msg()
+        if self.loop.update_feedback(stamp, angles, rates):
+            self.feedback_stamp = header_stamp
+        # else: refused by the estimator's gate, counted there and reported on /diagnostics
 
     def on_motor_state(self, message: JointState) -> None:
         self.loop.update_actuation(self.now())
+
+    def on_tendon_state(self, message: JointState) -> None:
+        if self.loop.estimator is None:
+            return
+        try:
+            index = [list(message.name).index(name) for name in self.tendon_names]
+        except ValueError:
+            return self.refuse(
+                "tendon_states_refused",
+                f"/wrist/tendon_state: need tendons {self.tendon_names}, got {list(message.name)}",
+            )
+        if len(message.position) != len(message.name):
+            return self.refuse(
+                "tendon_states_refused", "/wrist/tendon_state: position must have one value per name"
+            )
+        reeled_in = np.array([message.position[i] for i in index])
+        if not np.all(np.isfinite(reeled_in)):
+            return self.refuse("tendon_states_refused", "/wrist/tendon_state: positions must be finite")
+        stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+        if not stamp > 0.0:
+            return self.refuse("tendon_states_refused", "/wrist/tendon_state: the header stamp must be set")
+        if self.loop.update_actuation(stamp, reeled_in):
+            self.motor_state_stamp = message.header.stamp
 
     def on_reference(self, message: JointTrajectory) -> None:
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
@@ -221,6 +255,8 @@ class ControllerNode(Node):
         state.header.frame_id = "wrist_base"
         if result.measured is not None and self.feedback_stamp is not None:
             state.feedback_stamp = self.feedback_stamp
+        if result.estimate is not None and result.estimate.source == "fused" and self.motor_state_stamp:
+            state.motor_state_stamp = self.motor_state_stamp
         if result.desired is not None:
             desired = result.desired
             state.desired_positions = desired[0].tolist()
@@ -238,6 +274,8 @@ class ControllerNode(Node):
             state.tendon_names = self.tendon_names
             state.tensions = result.output.tensions.tolist()
         self.state_publisher.publish(state)
+        if self.loop.estimator is not None:
+            self.publish_state_estimate(result, stamp)
         # From the control step itself, not a timer of its own: which step an estimate follows is then fixed.
         if self.ticks % 10 == 0:
             self.publish_estimate(stamp)
@@ -260,47 +298,47 @@ class ControllerNode(Node):
         message.header.frame_id = "wrist_base"
         self.estimate_publisher.publish(message)
 
+    def publish_state_estimate(self, result, stamp) -> None:
+        """The joint state this step used, with its covariance (the estimator's, or none yet)."""
+        message = StateEstimate(joint_names=list(JOINT_NAMES), source="none")
+        message.header.stamp = stamp
+        message.header.frame_id = "wrist_base"
+        estimate = result.estimate
+        if estimate is not None:
+            message.positions = result.measured[0].tolist()
+            message.velocities = result.measured[1].tolist()
+            message.covariance = estimate.covariance.reshape(-1).tolist()
+            message.proprioception_bias = estimate.bias.tolist()
+            message.source = estimate.source
+        counters = self.loop.estimator.counters
+        message.camera_updates = counters.camera_updates
+        message.motor_updates = counters.motor_updates
+        message.camera_rejected = counters.camera_rejected
+        if self.feedback_stamp is not None:
+            message.camera_stamp = self.feedback_stamp
+        if self.motor_state_stamp is not None:
+            message.motor_state_stamp = self.motor_state_stamp
+        self.state_estimate_publisher.publish(message)
+
     def publish_diagnostics(self) -> None:
-        result = self.last_result
-        mode = result.mode if result is not None else "disabled"
-        reason = result.reason if result is not None else "no control step yet"
-        level = DiagnosticStatus.OK if not reason else DiagnosticStatus.WARN
-        if mode == "hold" and reason:
-            # Holding because a peer is gone (no motor state: the driver; stale joint states: the tracker),
-            # not on request (~/hold gives no reason): the loop is open, an ERROR.
-            level = DiagnosticStatus.ERROR
+        stalled_for = None
         if self.last_tick_steady is not None:
-            still = self.steady.now().nanoseconds * 1e-9 - self.last_tick_steady
-            if (
-                still > 0.5
-            ):  # the loop ticks every 10 ms of the node clock: half a second without one is a stop
-                level, mode = DiagnosticStatus.ERROR, "stalled"
-                reason = f"no control step for {still:.1f} s (is /clock running?)"
-        values = [KeyValue(key="mode", value=mode), KeyValue(key="law", value=self.loop.mode)]
-        values += [KeyValue(key=k, value=str(v)) for k, v in self.counters.items()]
-        if result is not None and result.output is not None:
-            error = result.desired[0] - result.measured[0]
-            values.append(
-                KeyValue(key="angle_error_deg", value=f"{math.degrees(float(np.linalg.norm(error))):.4f}")
-            )
-            values.append(KeyValue(key="saturated_tendons", value=str(int(result.output.saturated.sum()))))
-        adaptation = self.adaptation()
-        if adaptation is not None:
-            estimate = adaptation.estimate
-            std = np.sqrt(np.diag(estimate.covariance))
-            values += [
-                KeyValue(key="spring_rate_scale", value=f"{estimate.spring_rate_scale:.4f} ± {std[0]:.4f}"),
-                KeyValue(key="payload_kg", value=f"{estimate.payload_mass:.4f} ± {std[1]:.4f}"),
-                KeyValue(key="adaptation_samples", value=str(estimate.samples)),
-            ]
-        if self.last_problem:
-            values.append(KeyValue(key="last_refusal", value=self.last_problem))
+            stalled_for = self.steady.now().nanoseconds * 1e-9 - self.last_tick_steady
+        report = controller_report(
+            self.last_result,
+            self.loop.mode,
+            self.counters,
+            stalled_for=stalled_for,
+            adaptation=self.adaptation(),
+            estimator=self.loop.estimator,
+            last_problem=self.last_problem,
+        )
         status = DiagnosticStatus(
-            level=level,
+            level=bytes([report.level]),
             name="wrist_controller: loop",
             hardware_id="wrist_control",
-            message=reason or f"controlling ({mode})",
-            values=values,
+            message=report.message,
+            values=[KeyValue(key=key, value=value) for key, value in report.values],
         )
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()

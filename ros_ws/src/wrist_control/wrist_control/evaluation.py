@@ -107,6 +107,7 @@ def simulate(
     delay_steps = round(scenario.measurement_delay / dt)
     history: deque = deque(maxlen=delay_steps + 1)  # (t, angles, rates) of the last steps
     motor_targets = np.zeros(4)
+    reported = None  # (t, reeled-in cable): the spools' state a control period ago, as the driver reports it
     driven = list(model.motor_tendons)
     rows = []
     n_steps = round((duration or scenario.motion_duration + scenario.hold) / dt)
@@ -117,6 +118,9 @@ def simulate(
             stamp, measured_angles, measured_rates = history[0]
             noise = rng.normal(0.0, scenario.measurement_noise, 2)
             loop.update_feedback(stamp, measured_angles + noise, measured_rates)
+            if reported is not None:
+                loop.update_actuation(*reported)
+            reported = (plant.t, plant.motor_angles * mapping.spool_radius)
             result = loop.step(plant.t)
             if on_step is not None:
                 adaptation = getattr(loop.controller, "adaptation", None)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controllers import ComputedTorqueController, ControlOutput, KinematicPIDController
+from .estimator import EstimatorSettings, JointEstimate, JointStateEstimator, proprioception_for
 from .governor import ReferenceGovernor
 from .reference import SampledReference
 from .trajectories import LIMIT
@@ -25,6 +26,18 @@ class StepResult:
     measured: tuple[np.ndarray, np.ndarray] | None
     output: ControlOutput | None  # None: nothing to command
     reason: str  # why the loop is not controlling normally ("" when it is)
+    estimate: JointEstimate | None = None  # the state estimator's, when it gave `measured`
+
+
+def estimator_settings(parameters: dict) -> EstimatorSettings:
+    """The estimator's noise model from the controller's parameters (settings.py: estimator_*)."""
+    return EstimatorSettings(
+        camera_std=parameters["estimator_camera_std"],
+        motor_std=parameters["estimator_motor_std"],
+        acceleration_density=parameters["estimator_acceleration_density"],
+        bias_density=parameters["estimator_bias_density"],
+        gate=parameters["estimator_gate"],
+    )
 
 
 def build_controller(model, mode: str, parameters: dict):
@@ -70,6 +83,13 @@ class ControlLoop:
         self.last_time: float | None = None
         self.actuation_time: float | None = None  # last motor state (the driver's), None: never seen
         self.actuation_lost = False
+        # The camera fused with the spools' positions (estimator.py); None: the camera's joint state as it is.
+        self.estimator: JointStateEstimator | None = None
+        self.proprioception = None
+        if parameters.get("estimator", False):
+            self.estimator = JointStateEstimator(estimator_settings(parameters))
+            self.proprioception = proprioception_for(model)
+        self._last_command: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a_d, lengths, T)
 
     def set_mode(self, mode: str) -> None:
         self.configure(mode, self.parameters)
@@ -84,6 +104,7 @@ class ControlLoop:
             )
         controller = build_controller(self.model, mode, parameters)
         ReferenceGovernor(parameters["max_rate"], parameters["max_acceleration"])  # checks the bounds
+        settings = estimator_settings(parameters) if parameters.get("estimator", False) else None
         learned = getattr(self.controller, "adaptation", None)
         adaptation = getattr(controller, "adaptation", None)
         if learned is not None and adaptation is not None:  # new gains or bounds: keep what was learned
@@ -95,6 +116,14 @@ class ControlLoop:
         self.controller, self.mode, self.parameters = controller, mode, dict(parameters)
         self.governor.max_rate = float(parameters["max_rate"])
         self.governor.max_acceleration = float(parameters["max_acceleration"])
+        if settings is None:
+            self.estimator = None
+        elif self.estimator is None:  # switched on: it starts at the next camera angle
+            self.estimator = JointStateEstimator(settings)
+            if self.proprioception is None:
+                self.proprioception = proprioception_for(self.model)
+        else:  # a new noise model: what it has fused so far stays
+            self.estimator.settings = settings
 
     def restart(self) -> None:
         """Forget the reference, the hold, the feedback and the law's integrals (a jump of the clock: a reference
@@ -108,6 +137,10 @@ class ControlLoop:
         self.last_time = None
         self.governor.reset()
         self.controller.integral[:] = 0.0
+        if self.estimator is not None:
+            self.estimator.reset()
+            self.proprioception.reset()
+        self._last_command = None
 
     def set_reference(self, reference, t: float | None = None) -> None:
         """Follow ``reference`` (anything with ``sample(t)``). Given ``t``, the time it arrived, a
@@ -143,8 +176,13 @@ class ControlLoop:
         self.held_position = None
         return "following the reference"
 
-    def update_feedback(self, t: float, angles: np.ndarray, rates: np.ndarray) -> None:
+    def update_feedback(self, t: float, angles: np.ndarray, rates: np.ndarray) -> bool:
+        """The camera's joint state of the image exposed at t. False if the estimator refused it (its gate:
+        counted in ``estimator.counters``; the loop keeps the previous one)."""
+        if self.estimator is not None and not self.estimator.add_camera(t, angles):
+            return False
         self.feedback = (t, np.asarray(angles, dtype=float), np.asarray(rates, dtype=float))
+        return True
 
     def _desired(self, t: float):
         """The governed desired motion at t: the reference (or hold) made feasible (governor.py)."""
@@ -188,7 +226,11 @@ class ControlLoop:
             desired = self.governor.step(t, self._target(t))
         angles, rates = self.feedback[1], self.feedback[2]
         prediction = self.parameters.get("feedback_prediction", "desired")
-        if prediction != "none" and age > 0.0 and desired is not None:
+        estimate = self.estimator.estimate(t) if self.estimator is not None else None
+        if estimate is not None and estimate.source == "fused":
+            # The motors carry the estimate to within a control period of now; the filter's own rate the rest.
+            angles, rates = estimate.angles, estimate.rates
+        elif prediction != "none" and age > 0.0 and desired is not None:
             # The joint state is stamped with its camera image: it is `age` old (50-83 ms). Carry it to now so
             # the loop's phase is not eaten by the camera period and the tracking latency: along the desired
             # motion (the tracking error at the image carried unchanged), or along its own measured rate,
@@ -196,22 +238,39 @@ class ControlLoop:
             angles = angles + (desired[1] if prediction == "desired" else rates) * age
         measured = (angles, rates)
         if age > self.parameters["feedback_timeout"]:
+            # The camera's age: the motors alone cannot say where the wrist is for long (stretch, drift).
             reason = f"joint states are {age:.3f} s old (limit {self.parameters['feedback_timeout']} s)"
-            return StepResult("hold", desired, measured, self.last_output, reason)
+            self._record_command(t)
+            return StepResult("hold", desired, measured, self.last_output, reason, estimate)
         # Anti-windup: while the governor shapes the motion (a step, an infeasible reference), the error is the
         # rig catching up with a path it was never asked to hold; integrating it would overshoot the target.
         # While the commands do not reach the motors, the error is theirs to close, not the integral's.
         integrate = not bool(self.governor.limited.any()) and not outage
         self.last_output = self.controller.step(desired, measured, dt, integrate=integrate)
+        self._last_command = (desired[0].copy(), self.last_output.lengths, self.last_output.tensions)
+        self._record_command(t)
         if outage:
-            return StepResult("hold", desired, measured, self.last_output, outage)
+            return StepResult("hold", desired, measured, self.last_output, outage, estimate)
         # Held by request (~/hold): still commanding, toward the held angles; the state says so.
         mode = "hold" if self.held_position is not None else self.mode
-        return StepResult(mode, desired, measured, self.last_output, "")
+        return StepResult(mode, desired, measured, self.last_output, "", estimate)
 
-    def update_actuation(self, t: float) -> None:
-        """The motors reported their state at t (the driver's /wrist/motor_state): commands reach them."""
+    def _record_command(self, t: float) -> None:
+        """The command in force from t (a hold repeats the last one): the estimator's linearisation point."""
+        if self.proprioception is not None and self._last_command is not None:
+            self.proprioception.record_command(t, *self._last_command)
+
+    def update_actuation(self, t: float, reeled_in: np.ndarray | None = None) -> bool:
+        """The motors reported their state at t (the driver's): commands reach them. ``reeled_in``: the cable
+        each driven tendon's spool holds in from the zero (m, motor order), for the estimator. True if fused."""
         self.actuation_time = t
+        if self.estimator is None or reeled_in is None:
+            return False
+        angles = self.proprioception.angles(t, reeled_in)
+        if angles is None:  # no command yet to linearise at (the motors hold the zero)
+            return False
+        self.estimator.add_motors(t, angles)
+        return True
 
     def _actuation_outage(self, t: float) -> str:
         """Why the commands do not reach the motors ("" if they do, or if no motor state was ever seen: a

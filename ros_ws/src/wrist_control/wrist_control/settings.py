@@ -80,6 +80,41 @@ SPECS = (
         choices=("desired", "measured", "none"),
     ),
     ParameterSpec(
+        "estimator",
+        "fuse the camera's joint states with the spools' positions (wrist/tendon_state) through the model",
+        kind="bool",
+    ),
+    ParameterSpec(
+        "estimator_camera_std", "estimator: one image's angle noise", minimum=1e-7, maximum=1.0, unit="rad"
+    ),
+    ParameterSpec(
+        "estimator_motor_std",
+        "estimator: noise of the angles the spools give (microsteps, linearisation)",
+        minimum=1e-7,
+        maximum=1.0,
+        unit="rad",
+    ),
+    ParameterSpec(
+        "estimator_acceleration_density",
+        "estimator: spectral density of the accelerations its constant-rate model does not know",
+        minimum=1e-9,
+        maximum=1e6,
+        unit="rad^2/s^3",
+    ),
+    ParameterSpec(
+        "estimator_bias_density",
+        "estimator: spectral density of the drift between the spools' picture and the wrist (stretch)",
+        minimum=1e-12,
+        maximum=1.0,
+        unit="rad^2/s",
+    ),
+    ParameterSpec(
+        "estimator_gate",
+        "estimator: a camera angle farther from the prediction than this many standard deviations is refused",
+        minimum=1.0,
+        maximum=100.0,
+    ),
+    ParameterSpec(
         "actuation_timeout",
         "motor-state age (the driver's) beyond which the commands count as not reaching the motors; 0 = never",
         minimum=0.0,
