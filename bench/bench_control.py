@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 
 from wrist_control.evaluation import Scenario, simulate
-from wrist_control.parameters import load_defaults
 from wrist_control.settings import SPECS, default_params_path
 from wrist_control.trajectories import MOTIONS
 from wrist_model.wrist import WristModel
+from wrist_parameters.specs import load_defaults
 
 PAPER = {  # Table II: settling dc (s), SSE dc (°), settling kc (s), SSE kc (°)
     "ulnar": (3.18, 0.014, 5.74, 1.210),

@@ -405,7 +405,7 @@ def _jumps_at_rest(reference: SampledReference):
 
 def sim_defaults() -> dict:
     """wrist_sim's parameters as its installed YAML sets them (the graph may override some)."""
-    from wrist_control.ros_parameters import package_defaults
+    from wrist_parameters.ros import package_defaults
     from wrist_sim.parameters import SPECS
 
     return package_defaults("wrist_sim", "wrist_sim", SPECS)

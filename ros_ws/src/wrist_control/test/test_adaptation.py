@@ -90,9 +90,9 @@ def test_on_the_mismatched_plant_the_loop_learns_what_the_springs_and_payload_ne
     """Closed loop in process: flexion to 50° and back, extension, flexion again (holds of 4 s, as in the
     demo); the last motion is followed far better than without adaptation, the estimate near the truth."""
     from wrist_control.evaluation import Scenario, simulate
-    from wrist_control.parameters import load_defaults
     from wrist_control.settings import SPECS, default_params_path
     from wrist_control.trajectories import Trajectory
+    from wrist_parameters.specs import load_defaults
 
     parameters = load_defaults(default_params_path(), "wrist_controller", SPECS)
     flexion, extension, neutral = [0.87, 0.0], [-0.87, 0.0], [0.0, 0.0]

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from wrist_control.parameters import ParameterSpec, load_defaults
 from wrist_control.settings import SPECS
+from wrist_parameters.specs import ParameterSpec, load_defaults
 
 YAML = Path(__file__).parents[1] / "config" / "wrist_control.yaml"
 

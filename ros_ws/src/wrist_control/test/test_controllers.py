@@ -90,9 +90,9 @@ def test_target_rates_are_the_derivative_of_the_targets_along_a_followed_motion(
     """The velocity feedforward: on a motion followed exactly, the rates the law reports match the change of
     its targets from tick to tick (so the motors, moved along them, arrive where the next command puts them)."""
     from wrist_control.loop import ControlLoop
-    from wrist_control.parameters import load_defaults
     from wrist_control.settings import SPECS, default_params_path
     from wrist_control.trajectories import Trajectory
+    from wrist_parameters.specs import load_defaults
 
     parameters = load_defaults(default_params_path(), "wrist_controller", SPECS)
     loop = ControlLoop(WristModel.from_yaml(), mode, parameters)

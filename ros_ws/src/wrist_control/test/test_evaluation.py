@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from wrist_control.evaluation import Scenario, simulate
-from wrist_control.parameters import load_defaults
 from wrist_control.settings import SPECS, default_params_path
 from wrist_model.wrist import WristModel
+from wrist_parameters.specs import load_defaults
 
 
 @pytest.fixture(scope="module")

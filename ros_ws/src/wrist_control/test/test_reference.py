@@ -6,10 +6,10 @@ import pytest
 
 from wrist_control.governor import ReferenceGovernor
 from wrist_control.loop import ControlLoop
-from wrist_control.parameters import load_defaults
 from wrist_control.reference import SampledReference
 from wrist_control.settings import SPECS, default_params_path
 from wrist_model.wrist import WristModel
+from wrist_parameters.specs import load_defaults
 
 JOINTS = ["wrist_flexion", "wrist_deviation"]
 TARGET = np.deg2rad(20.0)

@@ -108,9 +108,9 @@ def tune(model, mode: str, parameters: dict, targets: list[np.ndarray], scenario
 
 def main(argv: list[str] | None = None) -> int:
     from wrist_model.wrist import WristModel
+    from wrist_parameters.specs import load_defaults
 
     from .evaluation import Scenario
-    from .parameters import load_defaults
     from .trajectories import MOTIONS
 
     parser = argparse.ArgumentParser(prog="wrist-tune", description="PSO gain tuning on the simulated plant")
