@@ -162,9 +162,10 @@ class ControllerNode(Node):
         header_stamp = message.header.stamp
         if not stamp > 0.0:
             stamp, header_stamp = self.now(), self.get_clock().now().to_msg()
-        if self.loop.update_feedback(stamp, angles, rates):
-            self.feedback_stamp = header_stamp
-        # else: refused by the estimator's gate, counted there and reported on /diagnostics
+        # Received, whether fused or refused by the estimator's gate (counted there, on /diagnostics and
+        # wrist/state_estimate): the simulated rig checks from it that the newest joint state arrived in time.
+        self.feedback_stamp = header_stamp
+        self.loop.update_feedback(stamp, angles, rates)
 
     def on_motor_state(self, message: JointState) -> None:
         self.loop.update_actuation(self.now())

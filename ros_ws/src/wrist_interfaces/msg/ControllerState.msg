@@ -4,7 +4,8 @@
 std_msgs/Header header
 # "computed_torque", "pid", "hold" or "disabled".
 string mode
-# Stamp of the joint state (its camera image) this step used; zero when there was none.
+# Stamp of the newest joint state (its camera image) received by this step, used or refused by the state
+# estimator's gate (StateEstimate.camera_rejected counts those); zero when there was none.
 builtin_interfaces/Time feedback_stamp
 # Stamp of the motor state (/wrist/motor_state) the state estimator had fused by this step; zero when it
 # fused none (the estimator off, or no motor state yet).
