@@ -63,8 +63,7 @@ def test_the_zero_is_where_the_plant_starts_under_the_pretension(model, transmis
 
 
 def test_the_zero_holds_no_payload_whatever_the_model_holds(transmission):
-    loaded = WristModel.from_yaml()
-    loaded.set_payload(0.5)
+    loaded = WristModel.from_yaml().with_payload(0.5)
     assert rig_transmission(loaded) == transmission
     assert loaded.payload_mass == 0.5  # left as it was
     q_zero = pretension_equilibrium(WristModel.from_yaml())

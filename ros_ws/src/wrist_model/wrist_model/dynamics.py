@@ -65,3 +65,32 @@ def generalized_force(J: np.ndarray, wrenches: np.ndarray) -> np.ndarray:
 def kinetic_energy(M: np.ndarray, qd: np.ndarray) -> float:
     """½ q̇ᵀ M q̇ (J)."""
     return 0.5 * float(qd @ M @ qd)
+
+
+def mechanical_energy(
+    g: np.ndarray,
+    J: np.ndarray,
+    massive: np.ndarray,
+    node_inertia: np.ndarray,
+    gravity: np.ndarray,
+    K: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    point_wrenches=(),
+) -> float:
+    """½ q̇ᵀ M q̇ + ½ qᵀ K q − Σ_n m_n g·p_n − Σ f·p (J): kinetic, elastic, gravity (p_n the centre of mass of
+    node n's inertia, from its m ĉ block) and the potential of the dead point forces without moment among
+    ``point_wrenches`` ((wrench, node) pairs); ``g``, ``J`` at every node, ``node_inertia`` at the massive
+    ones. Constant along a motion without damping and actuation."""
+    J_m, g_m = J[massive], g[massive]
+    mass = node_inertia[:, 3, 3]
+    com = np.zeros((len(mass), 3))
+    nz = mass > 0
+    c_hat = node_inertia[nz, :3, 3:] / mass[nz, None, None]
+    com[nz] = np.stack([c_hat[:, 2, 1], c_hat[:, 0, 2], c_hat[:, 1, 0]], axis=-1)
+    p_com = g_m[:, :3, 3] + np.einsum("nij,nj->ni", g_m[:, :3, :3], com)
+    potential = -float(np.sum(mass * (p_com @ gravity)))
+    for wrench, node in point_wrenches:
+        if not wrench.follower and not np.any(wrench.moment):
+            potential -= float(wrench.force @ g[node][:3, 3])
+    return kinetic_energy(mass_matrix(J_m, node_inertia), qd) + 0.5 * float(q @ K @ q) + potential

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import compiled
+from . import compiled, kernels_arrays
 
 Tensions = Callable[[float], np.ndarray] | np.ndarray | list | tuple | None
 
@@ -150,6 +150,7 @@ class ImplicitIntegrator:
         self._last_increment = None  # v_θ − v_n of the previous step
         self._previous_increment = None  # and of the one before: a linear extrapolation predicts the next
         self.model = model
+        self._workspace = None  # this integrator's own (``workspace.Workspace``): the model is shared
         self.dt = float(dt)
         self.tol = tol
         self.max_iterations = max_iterations
@@ -218,22 +219,23 @@ class ImplicitIntegrator:
             self._jacobian_key, self._jacobian_age = h, 0
         if compiled_path:  # the whole iteration in the compiled kernel
             applied = tensions.copy()
-            iterations = compiled.theta_newton(
-                q,
-                qd,
-                v_t,
-                applied,
-                stiffness,
-                rest_length,
-                limit,
-                self._jacobian,
-                th,
-                h,
-                damping_extra,
-                self.tol,
-                self.max_iterations,
-                *model.compiled_arguments(),
+            step = kernels_arrays.pack_step(
+                q=q,
+                qd=qd,
+                v_t=v_t,
+                tensions=applied,
+                stiffness=stiffness,
+                rest_length=rest_length,
+                max_tension=limit,
+                jacobian_inverse=self._jacobian,
+                th=th,
+                h=h,
+                damping_extra=damping_extra,
+                tol=self.tol,
+                max_iterations=self.max_iterations,
             )
+            workspace = self._workspace_for(model)
+            iterations = compiled.theta_newton(step, model.kernel_arrays, workspace.g, workspace.J)
             if iterations > self.max_iterations:
                 return None
             self._slow = iterations > self.slow_iterations
@@ -248,7 +250,9 @@ class ImplicitIntegrator:
                 applied = tensions
             # G = M (v_θ − v_n) − θh [Bτ + F − C v_θ − D v_d − K q_θ]
             #   = θh · ID(q_θ, v_θ, (v_θ − v_n)/θh) + θh · extra · D (v_θ − v_n)
-            G = th * model.inverse_dynamics_unchecked(q_t, v_t, (v_t - qd) / th, applied)
+            G = th * model.inverse_dynamics_unchecked(
+                q_t, v_t, (v_t - qd) / th, applied, self._workspace_for(model)
+            )
             if damping_extra:
                 G = G + th * damping_extra * (model.D @ (v_t - qd))
             delta = -self._jacobian @ G
@@ -261,6 +265,12 @@ class ImplicitIntegrator:
                 self.last_tensions = applied
                 return q + h * v_t, qd + (v_t - qd) / self.theta
         return None
+
+    def _workspace_for(self, model):
+        """This integrator's workspace, made (again) when it does not fit the model (built, or changed)."""
+        if self._workspace is None or not self._workspace.fits(model):
+            self._workspace = model.workspace()
+        return self._workspace
 
     def _predicted_increment(self, qd: np.ndarray) -> np.ndarray:
         last, previous = self._last_increment, self._previous_increment

@@ -1,9 +1,11 @@
-"""The constant arrays of a model as the numba kernels take them: one ``RodArrays``, built once per model.
+"""What the numba kernels take, packed by name: a model's constant arrays (one ``RodArrays``, built once per
+model) and a θ-method step's state and settings (one ``ThetaStep`` per step).
 
 A model hands the kernels all its constant arrays (grid, inertia, Gauss points, tendons, K, D) as one
 argument, built by keyword here and read by field name in the kernels (``rod.h``, ``rod.K``), so no list of
-twenty positional arguments has to be kept in the same order in two places. (se3's coefficient tables, the
-same for every model, are compiled into the kernels: ``kernels_se3``.)
+twenty positional arguments has to be kept in the same order in two places; the integrator hands the Newton
+kernel its step the same way. (se3's coefficient tables, the same for every model, are compiled into the
+kernels: ``kernels_se3``.)
 
 It crosses into numba as a plain tuple (``pack``) and becomes a ``RodArrays`` again on the kernel's first
 line (``RodArrays(*packed)``, free at run time): numba types a plain tuple of arrays in C but a namedtuple
@@ -47,8 +49,33 @@ class RodArrays(NamedTuple):
     D: np.ndarray  # (n, n) damping, = t_d K
 
 
+class ThetaStep(NamedTuple):
+    """One step of the θ-method's Newton iterations (``kernels_newton.theta_newton``; n DOF, nt tendons)."""
+
+    q: np.ndarray  # (n,) q_n
+    qd: np.ndarray  # (n,) v_n
+    v_t: np.ndarray  # (n,) v_θ: the starting guess, overwritten with the solution
+    tensions: np.ndarray  # (nt,) N: the given ones, the elastic tendons' overwritten with their step tension
+    stiffness: np.ndarray  # (nt,) N/m of the elastic tendons, 0 for the others
+    rest_length: np.ndarray  # (nt,) m where each elastic tendon goes slack
+    max_tension: np.ndarray  # (nt,) N where it saturates
+    jacobian_inverse: np.ndarray  # (n, n) the kept inverse of the Jacobian ∂G/∂v_θ (``integrators``)
+    th: float  # θh, s
+    h: float  # the step, s
+    damping_extra: float  # θ_d / θ − 1
+    tol: float  # on the update, relative to 1 + |v_θ|
+    max_iterations: int
+
+
+def pack_step(**fields) -> tuple:
+    """The plain tuple ``theta_newton`` takes, from the ``ThetaStep`` fields by keyword (all required)."""
+    return tuple(ThetaStep(**fields))
+
+
 def _plain(arrays: tuple) -> tuple:
-    return tuple(np.ascontiguousarray(value) if isinstance(value, np.ndarray) else value for value in arrays)
+    """Each array a C-contiguous, writeable copy: the kernels' own (the model's arrays are read-only, a type
+    the kernels are not compiled for)."""
+    return tuple(np.array(value, order="C") if isinstance(value, np.ndarray) else value for value in arrays)
 
 
 def pack(*, grid, tendon_set, massive, node_inertia, gravity, K, D) -> tuple:
@@ -78,3 +105,8 @@ def pack(*, grid, tendon_set, massive, node_inertia, gravity, K, D) -> tuple:
         D=D,
     )
     return _plain(arrays)
+
+
+def with_inertia(packed: tuple, massive: np.ndarray, node_inertia: np.ndarray) -> tuple:
+    """``packed`` with other lumped inertia (a model carrying other bodies), every other array shared."""
+    return tuple(RodArrays(*packed)._replace(massive=np.array(massive), node_inertia=np.array(node_inertia)))

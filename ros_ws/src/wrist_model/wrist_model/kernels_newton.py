@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels_arrays import RodArrays
+from .kernels_arrays import RodArrays, ThetaStep
 from .kernels_rod import inverse_dynamics, tendon_lengths
 from .kernels_se3 import jit
 
@@ -34,35 +34,23 @@ def spring_tension(k, limit, e0, e1):
 
 
 @jit
-def theta_newton(
-    q,
-    qd,
-    v_t,
-    tensions,
-    stiffness,
-    rest_length,
-    max_tension,
-    jacobian_inverse,
-    th,
-    step,
-    damping_extra,
-    tol,
-    max_iterations,
-    packed,
-    g,
-    J,
-):
+def theta_newton(packed_step, packed, g, J):
     """Newton iterations of the θ-method for v_θ, in place (``integrators``): with q_θ = q_n + θh v_θ,
 
         G(v_θ) = θh [ID(q_θ, v_θ, (v_θ − v_n)/θh) + damping_extra · D (v_θ − v_n)] = 0,
         v_θ ← v_θ − jacobian_inverse · G(v_θ),
 
-    ID the inverse dynamics (``kernels_rod.inverse_dynamics``), th = θh, step = h (s). Returns the
-    iterations used (max_iterations + 1 when they did not converge or diverged). Tendon t with
-    stiffness[t] > 0 is an elastic one: its tension over the step, the discrete gradient of its spring
-    energy between q_n and q_{n+1} = q_n + h v_θ (``spring_tension``), is written into ``tensions`` (the
-    others' stay as given). The argument order is the one ``integrators`` passes, ending in
-    ``RodModel.compiled_arguments()``."""
+    ID the inverse dynamics (``kernels_rod.inverse_dynamics``), th = θh, h the step (s); the step's arrays
+    and settings come packed by name (``kernels_arrays.pack_step``), the model's too (``packed``), then the
+    g, J workspace. Returns the iterations used (max_iterations + 1 when they did not converge or
+    diverged). Tendon t with stiffness[t] > 0 is an elastic one: its tension over the step, the discrete
+    gradient of its spring energy between q_n and q_{n+1} = q_n + h v_θ (``spring_tension``), is written
+    into ``tensions`` (the others' stay as given)."""
+    step = ThetaStep(*packed_step)
+    q, qd, v_t, tensions = step.q, step.qd, step.v_t, step.tensions
+    stiffness, rest_length, max_tension = step.stiffness, step.rest_length, step.max_tension
+    jacobian_inverse, th, h, damping_extra = step.jacobian_inverse, step.th, step.h, step.damping_extra
+    tol, max_iterations = step.tol, step.max_iterations
     rod = RodArrays(*packed)
     D, tendons = rod.D, rod.tendons
     n = q.shape[0]
@@ -76,7 +64,7 @@ def theta_newton(
         tendon_lengths(q, tendons, start_lengths)
     for iteration in range(max_iterations):
         for i in range(n):
-            q_t[i] = q[i] + step * v_t[i]  # q_{n+1} first, for the tendon lengths at the step's end
+            q_t[i] = q[i] + h * v_t[i]  # q_{n+1} first, for the tendon lengths at the step's end
         if elastic:
             tendon_lengths(q_t, tendons, lengths)
             for t in range(n_tendons):

@@ -170,3 +170,17 @@ def jacobian_dot(grid: RodGrid, kin: Kinematics, qd: np.ndarray) -> np.ndarray:
     Q = -se3.ad(T_Omega_dot) @ AdJ_prev[None] + T_dot @ kin.Omega_q[None] + kin.T[None] @ Omega_q_dot
     Jd = _transport(kin.Ad_g, kin.Ad_g_inv, Q)
     return Jd[0] if single else Jd
+
+
+def pose_at(grid: RodGrid, g: np.ndarray, q: np.ndarray, s: float) -> np.ndarray:
+    """4×4 pose of the section at ``s`` from the node poses ``g`` at q: a node's own (a copy) at a node, else
+    g_k exp(Ω̂) of one more Magnus step (module docstring) from the node k before s."""
+    k = min(int(np.searchsorted(grid.s, s, side="right") - 1), grid.n_nodes - 1)
+    if abs(grid.s[k] - s) < 1e-12:
+        return g[k].copy()
+    q = np.asarray(q, dtype=float)
+    h = (s - grid.s[k]) * grid.length
+    zanna_s = grid.s[k] + (s - grid.s[k]) * _ZANNA
+    xi = grid.basis(zanna_s) @ q + grid.reference_strain_at(zanna_s)
+    Omega = h / 2 * (xi[0] + xi[1]) + _MAGNUS_C * h**2 * se3.ad(xi[0]) @ xi[1]
+    return g[k] @ se3.exp_se3(Omega)

@@ -88,3 +88,20 @@ def gravity_accelerations(g: np.ndarray, gravity: np.ndarray) -> np.ndarray:
     out = np.zeros((g.shape[0], 6))
     out[:, 3:] = np.einsum("nji,j->ni", g[:, :3, :3], gravity)
     return out
+
+
+def wrench_nodes(grid, wrenches) -> tuple:
+    """(wrench, node index) of each of ``wrenches`` on a ``kinematics.RodGrid``; ValueError for one that is
+    not a ``PointWrench`` or not at a node."""
+    out = []
+    for wrench in wrenches:
+        if not isinstance(wrench, PointWrench):
+            raise ValueError(f"wrenches must be loads.PointWrench values, got {wrench!r}")
+        try:
+            out.append((wrench, grid.node_index(wrench.s)))
+        except KeyError:
+            raise ValueError(
+                f"a point wrench at s = {wrench.s} needs a node of the grid there: add_station({wrench.s}) when "
+                f"describing the model (nodes at s = {np.round(grid.s, 6).tolist()})"
+            ) from None
+    return tuple(out)

@@ -1,35 +1,29 @@
 """``RodModel``: a clamped Cosserat rod in the GVS parametrisation (DESIGN.md §4 public API).
 
-The model is built once (grid, basis values, section matrices, K and D: Pinocchio's Model) and evaluated
-at any (q, q̇, τ). Adding a tendon, body or point wrench invalidates the built part, rebuilt on next use.
+Shaped like Pinocchio's Model/Data. The model is described (section, tendons, bodies, constant point
+wrenches, stations) and then built, once, at its first evaluation: grid, basis values, section matrices, K,
+D, the kernels' packed arrays. From then on it is immutable (its arrays read-only, ``add_*`` refused), so any
+number of callers and threads may share it. What an evaluation writes lives in a ``Workspace`` (Data), one
+per caller: ``workspace()`` makes one, and a call given none makes its own. Loads belong to the calls that
+use them: tensions and point wrenches (``wrenches=``) are arguments; a body the rod carries only sometimes
+(a payload) makes a derived model, ``with_bodies``, that shares every other array with this one.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+import copy
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from . import compiled, kernels_arrays, se3
+from . import compiled, kernels_arrays, sections
 from .basis import StrainBasis
-from .dynamics import Dynamics, coriolis_matrix, generalized_force, kinetic_energy, mass_matrix
-from .kinematics import _MAGNUS_C, _ZANNA, Kinematics, RodGrid, forward_kinematics, jacobian_dot
-from .loads import PointWrench, RigidBody, gravity_accelerations
+from .dynamics import Dynamics, coriolis_matrix, generalized_force, mass_matrix, mechanical_energy
+from .kinematics import Kinematics, RodGrid, forward_kinematics, jacobian_dot, pose_at
+from .loads import PointWrench, RigidBody, gravity_accelerations, wrench_nodes
+from .sections import LumpedInertia, Property, freeze
 from .tendons import Offset, Tendon, TendonSet
-
-Property = float | Sequence[float] | Callable[[np.ndarray], np.ndarray]
-
-
-def _evaluate(value: Property, s: np.ndarray, name: str, pair: bool = False) -> np.ndarray:
-    """A section property at s: a constant, an (x, y) pair if ``pair``, or a callable of s; (N,) or (N, 2)."""
-    out = np.asarray(value(s) if callable(value) else value, dtype=float)
-    shape = (len(s), 2) if pair else (len(s),)
-    if pair and out.shape in ((), (len(s),)):
-        out = np.stack([np.broadcast_to(out, (len(s),))] * 2, axis=-1)
-    out = np.broadcast_to(out, shape).copy()
-    if not np.all(np.isfinite(out)) or np.any(out < 0.0):
-        raise ValueError(f"section property {name} must be finite and >= 0, got {value}")
-    return out
+from .workspace import Workspace
 
 
 def _ready(array, length: int) -> bool:
@@ -89,16 +83,16 @@ class RodModel:
         self.basis = StrainBasis(strains, order, basis)
         self.section = {"EI": EI, "GJ": GJ, "EA": EA, "GA": GA, "rho_A": rho_A, "rho_J": rho_J}
         for name, value in self.section.items():
-            _evaluate(value, np.array([0.0, 0.5, 1.0]), name, pair=name in ("EI", "GA"))
-        self.gravity = np.asarray(gravity, dtype=float).reshape(3)
+            sections.evaluate(value, np.array([0.0, 0.5, 1.0]), name)
+        self.gravity = np.array(gravity, dtype=float).reshape(3)  # its own copy: frozen when built
         if not np.all(np.isfinite(self.gravity)):
             raise ValueError(f"gravity must be a finite 3-vector in m/s², got {gravity}")
         self.reference_strain = reference_strain
         self.damping_time = float(damping_time)
         self.n_gauss = int(n_gauss) if n_gauss is not None else 2 * max(self.basis.orders.values()) + 4
-        self.tendons: list[Tendon] = []
-        self.bodies: list[RigidBody] = []
-        self.wrenches: list[PointWrench] = []
+        self.tendons: Sequence[Tendon] = []
+        self.bodies: Sequence[RigidBody] = []
+        self.wrenches: Sequence[PointWrench] = []  # constant ones, part of the model (like gravity)
         self.extra_stations: set[float] = set()
         self._built = False
 
@@ -107,7 +101,7 @@ class RodModel:
         """A rod of uniform section (DESIGN.md §4); any property may still be a callable of s."""
         return cls(**kwargs)
 
-    # -- building ---------------------------------------------------------------------------------------
+    # -- describing (before the first evaluation) -------------------------------------------------------
     @property
     def n_dof(self) -> int:
         return self.basis.n_dof
@@ -118,31 +112,41 @@ class RodModel:
 
     def add_tendon(self, offset: Offset, name: str = "") -> int:
         """A tendon anchored at the tip at ``offset`` (dx, dy) m in the cross-section (or a callable of s)."""
+        self._describing("add_tendon")
         self.tendons.append(Tendon(offset, name or f"tendon_{len(self.tendons) + 1}"))
-        self._built = False
         return len(self.tendons) - 1
 
     def add_body(self, s: float, mass: float, inertia, com_offset=(0.0, 0.0, 0.0), name: str = "") -> int:
         """A rigid body welded at ``s``: mass kg, inertia about its centre of mass (3×3 or 3 values) kg·m²."""
+        self._describing("add_body")
         self._check_s(s)
         self.bodies.append(RigidBody(float(s), float(mass), inertia, com_offset, name))
-        self._built = False
         return len(self.bodies) - 1
 
     def add_point_wrench(
         self, s: float, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0), follower: bool = False
     ) -> int:
-        """A point force (N) and moment (N·m) at ``s``; dead (base frame) unless ``follower``."""
+        """A constant point force (N) and moment (N·m) at ``s``, part of the model (a load of one call is
+        an argument instead: ``wrenches=``); dead (base frame) unless ``follower``. ``s`` becomes a node."""
+        self._describing("add_point_wrench")
         self._check_s(s)
         self.wrenches.append(PointWrench(float(s), force, moment, follower))
-        self._built = False
         return len(self.wrenches) - 1
 
     def add_station(self, s: float) -> None:
-        """Make ``s`` a node of the grid, so that ``pose`` there needs no extra Magnus step."""
+        """Make ``s`` a node of the grid: ``pose`` there needs no extra Magnus step, and a point wrench of a
+        call (``wrenches=``) or a body of a derived model (``with_bodies``) may act there."""
+        self._describing("add_station")
         self._check_s(s)
         self.extra_stations.add(float(s))
-        self._built = False
+
+    def _describing(self, what: str) -> None:
+        if self._built:
+            raise RuntimeError(
+                f"{what}: this rod model is built (it has been evaluated) and immutable, shared by whoever "
+                "holds it; describe a new RodModel, or pass the load to the call (wrenches=) or derive a "
+                "model that carries a body (with_bodies)"
+            )
 
     @staticmethod
     def _check_s(s: float) -> None:
@@ -152,49 +156,34 @@ class RodModel:
     def _build(self) -> None:
         stations = sorted({b.s for b in self.bodies} | {w.s for w in self.wrenches} | self.extra_stations)
         grid = RodGrid(self.length, self.basis, self.n_gauss, tuple(stations), self.reference_strain)
-        s = grid.s
-        EI = _evaluate(self.section["EI"], s, "EI", pair=True)
-        GA = _evaluate(self.section["GA"], s, "GA", pair=True)
-        stiffness = np.column_stack(
-            [
-                EI[:, 0],
-                EI[:, 1],
-                _evaluate(self.section["GJ"], s, "GJ"),
-                GA[:, 0],
-                GA[:, 1],
-                _evaluate(self.section["EA"], s, "EA"),
-            ]
-        )  # Σ = diag(EIx, EIy, GJ, GAx, GAy, EA)
-        rho_A = _evaluate(self.section["rho_A"], s, "rho_A")
-        rho_J = _evaluate(self.section["rho_J"], s, "rho_J")
-        inertia = np.column_stack([rho_J / 2, rho_J / 2, rho_J, rho_A, rho_A, rho_A])  # M_s per unit length
-        node_inertia = np.zeros((grid.n_nodes, 6, 6))
-        node_inertia[:, range(6), range(6)] = grid.weights[:, None] * inertia
-        for body in self.bodies:
-            node_inertia[grid.node_index(body.s)] += body.spatial_inertia()
-        self.grid = grid
-        self.node_inertia_all = node_inertia
-        self.massive = np.flatnonzero(np.abs(node_inertia).sum(axis=(1, 2)) > 0.0)
-        self.node_inertia = node_inertia[self.massive]
         gauss = grid.gauss
-        Phi_g = grid.Phi[gauss]
-        w_g = grid.weights[gauss]
+        Phi_g, w_g = grid.Phi[gauss], grid.weights[gauss]
+        stiffness = sections.stiffness(self.section, grid.s)
         self.K = np.einsum("g,gan,ga,gam->nm", w_g, Phi_g, stiffness[gauss], Phi_g)
         self.D = self.damping_time * self.K
-        self.tendon_set = TendonSet(self.tendons, s[gauss], w_g, Phi_g, self.length)
-        self._wrench_nodes = [grid.node_index(w.s) for w in self.wrenches]
+        self.tendons, self.bodies, self.wrenches = map(tuple, (self.tendons, self.bodies, self.wrenches))
+        self.extra_stations = frozenset(self.extra_stations)
+        self.tendon_set = TendonSet(list(self.tendons), grid.s[gauss], w_g, Phi_g, self.length)
+        self._wrench_nodes = tuple((w, grid.node_index(w.s)) for w in self.wrenches)
         self._gauss_Phi, self._gauss_xi_star = Phi_g, grid.xi_star[gauss]
-        self._kernel_arrays = kernels_arrays.pack(
+        self.grid = grid
+        self._rod_inertia = sections.rod_inertia(self.section, grid)
+        inertia = LumpedInertia.of(grid, self._rod_inertia, self.bodies)
+        self.kernel_arrays = kernels_arrays.pack(
             grid=grid,
             tendon_set=self.tendon_set,
-            massive=self.massive,
-            node_inertia=self.node_inertia,
+            massive=inertia.massive,
+            node_inertia=inertia.node_inertia,
             gravity=self.gravity,
             K=self.K,
             D=self.D,
-        )
-        self._kernel_tendons = kernels_arrays.RodArrays(*self._kernel_arrays).tendons
-        self._workspace = (np.empty((grid.n_nodes, 4, 4)), np.empty((grid.n_nodes, 6, self.n_dof)))  # g, J
+        )  # private copies: the kernels' arrays, read by them only
+        self._kernel_tendons = kernels_arrays.RodArrays(*self.kernel_arrays).tendons
+        self.node_inertia_all, self.massive, self.node_inertia = inertia
+        ts = self.tendon_set
+        freeze(self.K, self.D, self.gravity, self._gauss_Phi, self._gauss_xi_star, self._rod_inertia)
+        freeze(grid.s, grid.weights, grid.h, grid.Phi, grid.Phi_zanna, grid.xi_star, grid.xi_star_zanna)
+        freeze(grid.gauss, ts.weights, ts.Phi, ts.d, ts.d_prime, ts.d_hat, ts.A, ts.A_Phi)
         self._built = True
         if self.use_compiled is None:
             compiled.path()  # the process's numerics path, decided before the first evaluation
@@ -202,6 +191,29 @@ class RodModel:
     def ensure_built(self) -> None:
         if not self._built:
             self._build()
+
+    def workspace(self) -> Workspace:
+        """A new ``Workspace`` for this model (Pinocchio's ``model.createData()``): one per caller."""
+        self.ensure_built()
+        return Workspace(self.grid.n_nodes, self.n_dof)
+
+    def with_bodies(self, bodies: Sequence[RigidBody]) -> RodModel:
+        """A model of the same rod carrying ``bodies`` in place of this one's (each at a node of the grid:
+        a body's station, a constant wrench's, ``add_station``'s, the base or the tip). It shares every other
+        array with this model, so it costs the lumped inertia only (tens of µs); this model is unchanged."""
+        self.ensure_built()
+        bodies = tuple(bodies)
+        try:
+            inertia = LumpedInertia.of(self.grid, self._rod_inertia, bodies)
+        except KeyError as error:
+            raise ValueError(f"with_bodies: {error.args[0]}") from None
+        derived = copy.copy(self)
+        derived.bodies = bodies
+        derived.node_inertia_all, derived.massive, derived.node_inertia = inertia
+        derived.kernel_arrays = kernels_arrays.with_inertia(
+            self.kernel_arrays, inertia.massive, inertia.node_inertia
+        )
+        return derived
 
     # -- evaluation -------------------------------------------------------------------------------------
     def check_q(self, q, name: str = "q") -> np.ndarray:
@@ -236,6 +248,14 @@ class RodModel:
             raise ValueError(f"tensions must be >= 0 N (tendons only pull), got {tensions}")
         return tensions
 
+    def point_wrenches(self, wrenches: Sequence[PointWrench] = ()) -> tuple:
+        """(wrench, node index) of the model's constant point wrenches and then of ``wrenches``, a call's
+        own; ValueError for one that is not a ``loads.PointWrench`` at a node of the grid."""
+        self.ensure_built()
+        if not wrenches:
+            return self._wrench_nodes
+        return self._wrench_nodes + wrench_nodes(self.grid, wrenches)
+
     def kinematics(self, q) -> Kinematics:
         """Poses and Jacobians at every grid node (``self.grid.s``)."""
         self.ensure_built()
@@ -250,7 +270,7 @@ class RodModel:
             g = np.empty((grid.n_nodes, 4, 4))
             J = np.empty((grid.n_nodes, 6, n))
             J_dot = np.empty((rates.shape[0], grid.n_nodes, 6, n))
-            compiled.kinematics(q, rates, self._kernel_arrays, g, J, J_dot)
+            compiled.kinematics(q, rates, self.kernel_arrays, g, J, J_dot)
             return g, J, (J_dot if directions is not None else None)
         kin = forward_kinematics(grid, q)
         J_dot = jacobian_dot(grid, kin, directions) if directions is not None else None
@@ -266,17 +286,7 @@ class RodModel:
         self._check_s(s)
         q = self.check_q(q)
         g, _, _ = self._poses_and_jacobians(q)
-        grid = self.grid
-        k = int(np.searchsorted(grid.s, s, side="right") - 1)
-        k = min(k, grid.n_nodes - 1)
-        if abs(grid.s[k] - s) < 1e-12:
-            return g[k].copy()
-        q = np.asarray(q, dtype=float)
-        h = (s - grid.s[k]) * self.length
-        zanna_s = grid.s[k] + (s - grid.s[k]) * _ZANNA
-        xi = self.basis(zanna_s) @ q + grid.reference_strain_at(zanna_s)
-        Omega = h / 2 * (xi[0] + xi[1]) + _MAGNUS_C * h**2 * se3.ad(xi[0]) @ xi[1]
-        return g[k] @ se3.exp_se3(Omega)
+        return pose_at(self.grid, g, q, s)
 
     def tendon_lengths(self, q) -> np.ndarray:
         """l(q) per tendon (m)."""
@@ -297,126 +307,129 @@ class RodModel:
         """Section wrenches at the massive nodes from gravity, (n_massive, 6), for node poses ``g``."""
         return (self.node_inertia @ gravity_accelerations(g[self.massive], self.gravity)[..., None])[..., 0]
 
-    def external_force(self, g: np.ndarray, J: np.ndarray) -> np.ndarray:
-        """F(q): gravity on the rod and bodies plus point wrenches (eq. 17), for node poses and Jacobians."""
-        return self._add_point_wrenches(g, J, generalized_force(J[self.massive], self.external_wrenches(g)))
-
-    def _add_point_wrenches(
-        self, g: np.ndarray, J: np.ndarray, F: np.ndarray, sign: float = 1.0
+    def external_force(
+        self, g: np.ndarray, J: np.ndarray, wrenches: Sequence[PointWrench] = ()
     ) -> np.ndarray:
-        """F ± Σ J(s_i)ᵀ W_i of the point wrenches (``loads.PointWrench.section_wrench``), in place: what the
-        compiled kernels leave out of F."""
-        for wrench, node in zip(self.wrenches, self._wrench_nodes, strict=True):
+        """F(q): gravity on the rod and bodies plus point wrenches (eq. 17), for node poses and Jacobians."""
+        F = generalized_force(J[self.massive], self.external_wrenches(g))
+        return self._add_point_wrenches(g, J, F, self.point_wrenches(wrenches))
+
+    @staticmethod
+    def _add_point_wrenches(
+        g: np.ndarray, J: np.ndarray, F: np.ndarray, pairs, sign: float = 1.0
+    ) -> np.ndarray:
+        """F ± Σ J(s_i)ᵀ W_i of the point wrenches (``point_wrenches`` pairs;
+        ``loads.PointWrench.section_wrench``), in place: what the compiled kernels leave out of F."""
+        for wrench, node in pairs:
             F += sign * (J[node].T @ wrench.section_wrench(g[node]))
         return F
 
-    def dynamics(self, q, qd=None, tensions=None) -> Dynamics:
-        """M, C, K, D, B, F (and tendon lengths, tip pose) at (q, q̇, τ) (eq. 12)."""
+    def dynamics(self, q, qd=None, tensions=None, wrenches: Sequence[PointWrench] = ()) -> Dynamics:
+        """M, C, K, D, B, F (and tendon lengths, tip pose) at (q, q̇, τ) (eq. 12), with the model's constant
+        point wrenches and ``wrenches`` in F."""
         q = self.check_q(q)
         qd = np.zeros(self.n_dof) if qd is None else self.check_q(qd, "qd")
-        tensions = self.check_tensions(tensions)
+        return self._dynamics(q, qd, self.check_tensions(tensions), self.point_wrenches(wrenches))
+
+    def _dynamics(self, q: np.ndarray, qd: np.ndarray, tensions: np.ndarray, pairs) -> Dynamics:
+        """``dynamics`` for validated inputs and the (wrench, node) ``pairs`` of ``point_wrenches``."""
         if self.compiled_now():
-            return self._dynamics_compiled(q, qd, tensions)
+            return self._dynamics_compiled(q, qd, tensions, pairs)
         g, J_all, J_dot = self._poses_and_jacobians(q, qd[None])
         J = J_all[self.massive]
         J_dot = J_dot[0, self.massive]
         strain = self.gauss_strain(q)
+        F = generalized_force(J, self.external_wrenches(g))
         return Dynamics(
             M=mass_matrix(J, self.node_inertia),
             C=coriolis_matrix(J, J_dot, qd, self.node_inertia),
             K=self.K,
             D=self.D,
             B=self.tendon_set.actuation_matrix(strain),
-            F=self.external_force(g, J_all),
+            F=self._add_point_wrenches(g, J_all, F, pairs),
             tendon_lengths=self.tendon_set.lengths(strain),
             tip_pose=g[-1].copy(),
             tensions=tensions,
         )
 
-    def _dynamics_compiled(self, q: np.ndarray, qd: np.ndarray, tensions: np.ndarray) -> Dynamics:
+    def _dynamics_compiled(self, q: np.ndarray, qd: np.ndarray, tensions: np.ndarray, pairs) -> Dynamics:
         n, n_nodes, n_tendons = self.n_dof, self.grid.n_nodes, self.n_tendons
         g, J, J_dot = np.empty((n_nodes, 4, 4)), np.empty((n_nodes, 6, n)), np.empty((1, n_nodes, 6, n))
         M, C, F = np.empty((n, n)), np.empty((n, n)), np.empty(n)
         B, lengths = np.empty((n, n_tendons)), np.empty(n_tendons)
-        compiled.assemble(q, qd, self._kernel_arrays, g, J, J_dot, M, C, F, B, lengths)
-        self._add_point_wrenches(g, J, F)
+        compiled.assemble(q, qd, self.kernel_arrays, g, J, J_dot, M, C, F, B, lengths)
+        self._add_point_wrenches(g, J, F, pairs)
         return Dynamics(M, C, self.K, self.D, B, F, lengths, g[-1].copy(), tensions)
 
-    def inverse_dynamics(self, q, qd, qdd, tensions=None) -> np.ndarray:
+    def inverse_dynamics(
+        self,
+        q,
+        qd,
+        qdd,
+        tensions=None,
+        wrenches: Sequence[PointWrench] = (),
+        workspace: Workspace | None = None,
+    ) -> np.ndarray:
         """M q̈ + C q̇ + D q̇ + K q − B τ − F, the residual of eq. 12 (zero along a motion of the model)."""
         q, qd, qdd = self.check_q(q), self.check_q(qd, "qd"), self.check_q(qdd, "qdd")
-        return self.inverse_dynamics_unchecked(q, qd, qdd, self.check_tensions(tensions))
-
-    def compiled_arguments(self) -> tuple:
-        """What every compiled kernel takes after its state arguments: the model's constant arrays
-        (``kernels_arrays.pack``), then the g, J workspace the kernel fills."""
-        self.ensure_built()
-        return (self._kernel_arrays, *self._workspace)
+        tensions = self.check_tensions(tensions)
+        return self.inverse_dynamics_unchecked(q, qd, qdd, tensions, workspace, self.point_wrenches(wrenches))
 
     def inverse_dynamics_unchecked(
-        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tensions: np.ndarray
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        qdd: np.ndarray,
+        tensions: np.ndarray,
+        workspace: Workspace | None = None,
+        pairs: tuple | None = None,
     ) -> np.ndarray:
         """``inverse_dynamics`` for inputs the caller has validated (float64 vectors of the right lengths):
-        the integrators' inner loop, where the checks would cost as much as the evaluation."""
+        the integrators' inner loop, where the checks would cost as much as the evaluation. The kernel
+        writes the poses and Jacobians into ``workspace`` (a new one if None); ``pairs`` are the point
+        wrenches (``point_wrenches``; None: the model's own)."""
+        pairs = self._wrench_nodes if pairs is None else pairs
+        if workspace is not None:
+            workspace.check(self)
         if not self.compiled_now():
-            dyn = self.dynamics(q, qd, tensions)
+            dyn = self._dynamics(q, qd, tensions, pairs)
             return dyn.M @ qdd + (dyn.C + dyn.D) @ qd + dyn.K @ q - dyn.B @ tensions - dyn.F
+        workspace = self.workspace() if workspace is None else workspace
         out = np.empty(self.basis.n_dof)
-        compiled.inverse_dynamics(q, qd, qdd, tensions, *self.compiled_arguments(), out)
-        g, J = self._workspace  # the kernel left the poses and Jacobians of this q there
-        return self._add_point_wrenches(g, J, out, -1.0)
+        compiled.inverse_dynamics(q, qd, qdd, tensions, self.kernel_arrays, workspace.g, workspace.J, out)
+        # the kernel left the poses and Jacobians of this q in the workspace
+        return self._add_point_wrenches(workspace.g, workspace.J, out, pairs, -1.0)
 
-    def energy(self, q, qd) -> float:
-        """Total mechanical energy ½q̇ᵀMq̇ + ½qᵀKq − Σ m g·p_com (J); constant without damping and actuation."""
+    def energy(self, q, qd, wrenches: Sequence[PointWrench] = ()) -> float:
+        """Total mechanical energy ½q̇ᵀMq̇ + ½qᵀKq − Σ m g·p_com − Σ f·p of the dead point forces (J); constant
+        without damping and actuation."""
         q, qd = self.check_q(q), self.check_q(qd, "qd")
         kin = self.kinematics(q)
-        J = kin.J[self.massive]
-        g = kin.g[self.massive]
-        mass = self.node_inertia[:, 3, 3]
-        com = np.zeros((len(mass), 3))
-        nz = mass > 0
-        c_hat = self.node_inertia[nz, :3, 3:] / mass[nz, None, None]
-        com[nz] = np.stack([c_hat[:, 2, 1], c_hat[:, 0, 2], c_hat[:, 1, 0]], axis=-1)
-        p_com = g[:, :3, 3] + np.einsum("nij,nj->ni", g[:, :3, :3], com)
-        potential_gravity = -float(np.sum(mass * (p_com @ self.gravity)))
-        for wrench, node in zip(self.wrenches, self._wrench_nodes, strict=True):
-            if not wrench.follower and not np.any(wrench.moment):
-                potential_gravity -= float(wrench.force @ kin.g[node][:3, 3])
-        return (
-            kinetic_energy(mass_matrix(J, self.node_inertia), qd)
-            + 0.5 * float(q @ self.K @ q)
-            + potential_gravity
+        pairs = self.point_wrenches(wrenches)
+        return mechanical_energy(
+            kin.g, kin.J, self.massive, self.node_inertia, self.gravity, self.K, q, qd, pairs
         )
 
     # -- statics ----------------------------------------------------------------------------------------
-    def equilibrium_residual(self, q, tensions, load_factor: float = 1.0, jacobian: bool = True):
-        """r(q) = K q − λ (B(q) τ + F(q)) and, if asked, its analytic Jacobian ∂r/∂q."""
-        q = self.check_q(q)
-        g, J, dJ = self._poses_and_jacobians(q, np.eye(self.n_dof) if jacobian else None)  # dJ[k] = ∂J/∂q_k
-        strain = self.gauss_strain(q)
-        B = self.tendon_set.actuation_matrix(strain)
-        F = self.external_force(g, J)
-        residual = self.K @ q - load_factor * (B @ tensions + F)
-        if not jacobian:
-            return residual, None
-        W = self.external_wrenches(g)
-        n, massive = self.n_dof, self.massive
-        dF = (dJ[:, massive].reshape(n, -1, n).transpose(0, 2, 1) @ W.reshape(-1)).T
-        accel_derivative = np.zeros((len(massive), 6, n))
-        Rtg = self.gravity @ g[massive, :3, :3]  # Rᵀ g per node
-        accel_derivative[:, 3:] = se3.hat3(Rtg) @ J[massive, :3]
-        JM = (self.node_inertia @ J[massive]).reshape(-1, n)
-        dF += JM.T @ accel_derivative.reshape(-1, n)
-        for wrench, node in zip(self.wrenches, self._wrench_nodes, strict=True):
-            Wp = wrench.section_wrench(g[node])
-            dF += (dJ[:, node].transpose(0, 2, 1) @ Wp).T
-            dF += J[node].T @ wrench.section_wrench_derivative(g[node], J[node])
-        dB = self.tendon_set.tension_stiffness(strain, tensions) if self.n_tendons else 0.0
-        return residual, self.K - load_factor * (dB + dF)
+    def equilibrium_residual(
+        self,
+        q,
+        tensions,
+        load_factor: float = 1.0,
+        jacobian: bool = True,
+        wrenches: Sequence[PointWrench] = (),
+    ):
+        """r(q) = K q − λ (B(q) τ + F(q)) and, if asked, its analytic Jacobian ∂r/∂q
+        (``statics.equilibrium_residual``), with the model's point wrenches and ``wrenches`` in F."""
+        from .statics import equilibrium_residual
 
-    def statics(self, tensions=None, q0=None, **options) -> np.ndarray:
-        """Equilibrium q under tensions, gravity, bodies and point wrenches (``statics.solve_statics``)."""
+        q = self.check_q(q)
+        return equilibrium_residual(self, q, tensions, load_factor, jacobian, self.point_wrenches(wrenches))
+
+    def statics(self, tensions=None, q0=None, wrenches: Sequence[PointWrench] = (), **options) -> np.ndarray:
+        """Equilibrium q under tensions, gravity, bodies, the model's point wrenches and ``wrenches``
+        (``statics.solve_statics``; ``options`` are its tolerances and budgets)."""
         from .statics import solve_statics
 
         self.ensure_built()
-        return solve_statics(self, self.check_tensions(tensions), q0, **options).q
+        return solve_statics(self, self.check_tensions(tensions), q0, wrenches=wrenches, **options).q

@@ -4,12 +4,18 @@ Built from a configuration (``config/wrist.yaml`` documents every value and assu
 stack is homogenised into an equivalent rod (``homogenise``), discs 2–5 and the hand become rigid bodies at
 their stations, the tendons sit where DESIGN.md §2 puts them. The angles follow DESIGN.md §2:
 ω = log(R_base→tip), flexion = ω_y, deviation = −ω_x, torsion = ω_z.
+
+Like every ``RodModel`` it is immutable once built (at the end of the constructor) and may be shared. A
+payload in the hand is a load: ``payload_mass=`` of the call that needs it (statics, dynamics, inverse
+dynamics, the residual, the energy), or ``with_payload(m)``, a wrist that carries it, sharing every other
+array with this one. (``set_payload``, which changed the model in place, is kept for the callers that
+still use it.)
 """
 
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +30,7 @@ from .description import (
     require,
 )
 from .homogenise import SpringDiscStack, box_inertia, disc_inertia, equivalent_rod
+from .loads import PointWrench, RigidBody
 from .rod import RodModel
 
 # The names and the config file are the description's (description.py): defined once, re-exported here.
@@ -79,7 +86,7 @@ class WristModel(RodModel):
         self.hand_com = np.asarray(_require(cfg, "hand.com_offset"), dtype=float).reshape(3)
         hand_inertia = box_inertia(hand_mass, tuple(_require(cfg, "hand.size")))
         self.add_body(1.0, hand_mass, hand_inertia, self.hand_com, name="hand")
-        self._payload_index = self.add_body(1.0, 0.0, np.zeros(3), self.hand_com, name="payload")
+        self.payload_mass = 0.0  # kg at the hand's centre of mass: none (``with_payload`` makes one carry it)
         self.max_payload = _positive(cfg, "hand.max_payload", allow_zero=True)
         quadrants = _require(cfg, "tendons.quadrants")
         self.tendon_names = TENDON_NAMES
@@ -126,29 +133,73 @@ class WristModel(RodModel):
         flexion, deviation, _ = self.wrist_angles(q)
         return flexion, deviation
 
-    @property
-    def payload_mass(self) -> float:
-        return self.bodies[self._payload_index].mass
-
-    def set_payload(self, mass: float) -> None:
-        """Put ``mass`` kg at the hand's centre of mass (0 removes it)."""
+    # -- the payload: a load of the calls that need it -------------------------------------------------
+    def with_payload(self, mass: float) -> WristModel:
+        """This wrist carrying ``mass`` kg at the hand's centre of mass instead of what it carries (0 = none);
+        itself if that is what it carries. Shares every array but the lumped inertia with this model (tens of
+        µs), which is unchanged."""
         if not (np.isfinite(mass) and mass >= 0.0):
             raise ValueError(f"payload mass must be finite and >= 0 kg, got {mass}")
-        if mass != self.payload_mass:
-            self.bodies[self._payload_index].mass = float(mass)
-            self._built = False
+        if mass == self.payload_mass:
+            return self
+        bodies = [body for body in self.bodies if body.name != "payload"]
+        if mass > 0.0:
+            bodies.append(RigidBody(1.0, float(mass), np.zeros(3), self.hand_com, name="payload"))
+        derived = self.with_bodies(bodies)
+        derived.payload_mass = float(mass)
+        return derived
 
-    def statics(self, tensions=None, q0=None, payload_mass: float | None = None, **options) -> np.ndarray:
-        """Equilibrium under tensions (N, tendons 1..5) and gravity, with an optional payload (kg) held only
-        for this call."""
-        if payload_mass is None:
-            return super().statics(tensions, q0, **options)
-        previous = self.payload_mass
-        self.set_payload(payload_mass)
-        try:
-            return super().statics(tensions, q0, **options)
-        finally:
-            self.set_payload(previous)
+    def carrying(self, payload_mass: float | None) -> WristModel:
+        """The wrist a call with ``payload_mass`` (kg; None: what this one carries) evaluates."""
+        return self if payload_mass is None else self.with_payload(payload_mass)
+
+    def set_payload(self, mass: float) -> None:
+        """Legacy: make this model carry ``mass`` kg at the hand, in place. It changes the model for every
+        holder (not thread-safe); pass ``payload_mass=`` to the call, or use ``with_payload``, instead."""
+        carrying = self.with_payload(mass)
+        for name in (
+            "bodies",
+            "payload_mass",
+            "node_inertia_all",
+            "massive",
+            "node_inertia",
+            "kernel_arrays",
+        ):
+            setattr(self, name, getattr(carrying, name))
+
+    def statics(
+        self,
+        tensions=None,
+        q0=None,
+        payload_mass: float | None = None,
+        wrenches: Sequence[PointWrench] = (),
+        **options,
+    ) -> np.ndarray:
+        """Equilibrium under tensions (N, tendons 1..5), gravity and ``wrenches``, with ``payload_mass`` kg
+        in the hand for this call (None: what the model carries); nothing of the model changes."""
+        return RodModel.statics(self.carrying(payload_mass), tensions, q0, wrenches, **options)
+
+    def dynamics(self, q, qd=None, tensions=None, wrenches=(), payload_mass: float | None = None):
+        """``RodModel.dynamics`` with ``payload_mass`` kg in the hand (None: what the model carries)."""
+        return RodModel.dynamics(self.carrying(payload_mass), q, qd, tensions, wrenches)
+
+    def inverse_dynamics(
+        self, q, qd, qdd, tensions=None, wrenches=(), workspace=None, payload_mass: float | None = None
+    ) -> np.ndarray:
+        """``RodModel.inverse_dynamics`` with ``payload_mass`` kg in the hand (None: what it carries)."""
+        model = self.carrying(payload_mass)
+        return RodModel.inverse_dynamics(model, q, qd, qdd, tensions, wrenches, workspace)
+
+    def equilibrium_residual(
+        self, q, tensions, load_factor=1.0, jacobian=True, wrenches=(), payload_mass: float | None = None
+    ):
+        """``RodModel.equilibrium_residual`` with ``payload_mass`` kg in the hand (None: what it carries)."""
+        model = self.carrying(payload_mass)
+        return RodModel.equilibrium_residual(model, q, tensions, load_factor, jacobian, wrenches)
+
+    def energy(self, q, qd, wrenches=(), payload_mass: float | None = None) -> float:
+        """``RodModel.energy`` with ``payload_mass`` kg in the hand (None: what the model carries)."""
+        return RodModel.energy(self.carrying(payload_mass), q, qd, wrenches)
 
     def disc_poses(self, q) -> np.ndarray:
         """Poses of discs 1..n in the base frame, (n, 4, 4)."""
@@ -180,7 +231,7 @@ class WristModel(RodModel):
             "GJ_Nm2": eq["GJ"],
             "rho_A_kg_per_m": eq["rho_A"],
             "disc_mass_kg": self.disc_mass,
-            "hand_mass_kg": self.bodies[self._payload_index - 1].mass,
+            "hand_mass_kg": next(b.mass for b in self.bodies if b.name == "hand"),
             "moving_mass_kg": self.disc_mass * (len(self.disc_stations) - 1)
             + sum(b.mass for b in self.bodies if b.name in ("hand", "payload"))
             + eq["rho_A"] * self.length,
