@@ -105,7 +105,7 @@ def test_a_non_finite_dynamics_result_is_a_failure_with_the_reason(service, monk
 
 
 def test_a_huge_payload_is_refused_before_computing(service, monkeypatch):
-    monkeypatch.setattr(service.statics_model, "statics", lambda *a, **k: pytest.fail("solved it"))
+    monkeypatch.setattr(service.model, "statics", lambda *a, **k: pytest.fail("solved it"))
     answer = service.compute_statics([1.0] * 5, 1e6)
     assert not answer.success
     assert "payload_mass 1e+06 kg exceeds 1 kg" in answer.message

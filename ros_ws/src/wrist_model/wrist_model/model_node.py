@@ -16,8 +16,6 @@ Publishes  /wrist_model/markers (visualization_msgs/MarkerArray: discs, backbone
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -31,8 +29,9 @@ from visualization_msgs.msg import Marker, MarkerArray
 from wrist_interfaces.msg import Matrix
 from wrist_interfaces.srv import ComputeDynamics, ComputeStatics
 from wrist_model import compiled
-from wrist_model.se3 import log_so3
-from wrist_model.service import ModelService, RequestLimits
+from wrist_model.diagnostics import HARDWARE_ID, NAME, service_report
+from wrist_model.markers import CYLINDER, LINE_STRIP, Shape, quaternion, wrist_shapes
+from wrist_model.service import ModelService, RequestLimits, tension_problem
 from wrist_model.wrist import WristModel
 from wrist_parameters.ros import declare, package_defaults
 from wrist_parameters.specs import ParameterSpec
@@ -87,26 +86,6 @@ RULES = (_base_frame_named,)
 LIMIT_PARAMETERS = ("statics_time_budget", "max_tension", "max_payload_mass")
 
 
-def tension_problem(model: WristModel, values: Mapping) -> str | None:
-    """Why ``values["max_tension"]`` (0 = derived) does not fit the motors of ``model``'s description, or None:
-    a bound at or below the pretension refuses the tensions every tendon rests at, one above the stall
-    tension admits tensions no motor can pull."""
-    limit = values["max_tension"]
-    if limit == 0.0:
-        return None
-    motors = model.config["motors"]
-    pretension = float(motors["pretension"])
-    stall = float(motors["max_torque"]) / float(motors["spool_radius"])
-    if pretension < limit <= stall:
-        return None
-    wrist = values["wrist_config"] or "wrist_model's config/wrist.yaml"
-    return (
-        f"max_tension ({limit} N) must be above the pretension ({pretension:g} N, motors.pretension) and at "
-        f"most the stall tension ({stall:.2f} N, motors.max_torque / motors.spool_radius) of wrist_config "
-        f"({wrist}); 0 = the stall tension"
-    )
-
-
 def matrix_msg(array: np.ndarray) -> Matrix:
     """A row-major wrist_interfaces/Matrix."""
     array = np.atleast_2d(np.asarray(array, dtype=float))
@@ -114,15 +93,27 @@ def matrix_msg(array: np.ndarray) -> Matrix:
 
 
 def pose_msg(g: np.ndarray) -> Pose:
-    """geometry_msgs/Pose of a 4×4 transform (quaternion from the rotation vector)."""
+    """geometry_msgs/Pose of a 4×4 transform."""
     pose = Pose()
     pose.position.x, pose.position.y, pose.position.z = (float(v) for v in g[:3, 3])
-    omega = log_so3(g[:3, :3])
-    angle = float(np.linalg.norm(omega))
-    axis = omega / angle if angle > 1e-12 else np.zeros(3)
-    pose.orientation.w = float(np.cos(angle / 2))
-    pose.orientation.x, pose.orientation.y, pose.orientation.z = (float(v) for v in axis * np.sin(angle / 2))
+    o = pose.orientation
+    o.w, o.x, o.y, o.z = quaternion(g[:3, :3])
     return pose
+
+
+MARKER_TYPES = {CYLINDER: Marker.CYLINDER, LINE_STRIP: Marker.LINE_STRIP}
+
+
+def marker_msg(shape: Shape, frame: str, stamp) -> Marker:
+    """visualization_msgs/Marker (ADD) of a ``markers.Shape`` in ``frame`` at ``stamp``."""
+    m = Marker()
+    m.header.frame_id, m.header.stamp = frame, stamp
+    m.ns, m.id, m.type, m.action = shape.namespace, shape.id, MARKER_TYPES[shape.kind], Marker.ADD
+    m.pose = pose_msg(shape.pose)
+    m.scale.x, m.scale.y, m.scale.z = shape.scale
+    m.color.r, m.color.g, m.color.b, m.color.a = shape.color
+    m.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in shape.points]
+    return m
 
 
 class ModelNode(Node):
@@ -141,7 +132,8 @@ class ModelNode(Node):
         )
         values, model, limits = self._build(dict(self.parameters))
         self.service_core = ModelService(model, values["statics_tolerance"], limits)
-        # dynamics and the markers (the dynamics model) / statics (its own model) / the rest (default group)
+        # dynamics and the markers / statics / the rest (default group), side by side: the model they share is
+        # immutable and every call has its own workspace (wrist_model.rod), so none waits for another's kind
         self.dynamics_group = MutuallyExclusiveCallbackGroup()
         self.statics_group = MutuallyExclusiveCallbackGroup()
         self.create_service(
@@ -260,65 +252,17 @@ class ModelNode(Node):
             self._markers_withheld = True
             return
         self._markers_withheld = False
-        frame = self.parameters["base_frame"]
-        stamp = self.get_clock().now().to_msg()
-        radius = float(self.service_core.model.config["geometry"]["disc_radius"])
-        thickness = float(self.service_core.model.config["geometry"]["disc_thickness"])
-        markers = MarkerArray()
-
-        def marker(namespace: str, identifier: int, kind: int) -> Marker:
-            m = Marker()
-            m.header.frame_id, m.header.stamp = frame, stamp
-            m.ns, m.id, m.type, m.action = namespace, identifier, kind, Marker.ADD
-            m.pose.orientation.w = 1.0
-            return m
-
-        for i, g in enumerate(geometry["discs"]):
-            disc = marker("discs", i, Marker.CYLINDER)
-            disc.pose = pose_msg(g)
-            disc.scale.x = disc.scale.y = 2 * radius
-            disc.scale.z = thickness
-            disc.color.r, disc.color.g, disc.color.b, disc.color.a = 0.9, 0.9, 0.85, 0.8
-            markers.markers.append(disc)
-        backbone = marker("backbone", 0, Marker.LINE_STRIP)
-        backbone.scale.x = 0.003
-        backbone.color.r, backbone.color.a = 0.2, 1.0
-        backbone.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in geometry["backbone"]]
-        markers.markers.append(backbone)
-        for i, path in enumerate(geometry["tendons"]):
-            tendon = marker("tendons", i, Marker.LINE_STRIP)
-            tendon.scale.x = 0.0015
-            tendon.color.r, tendon.color.g, tendon.color.b, tendon.color.a = 0.9, 0.3, 0.1, 1.0
-            tendon.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in path]
-            markers.markers.append(tendon)
-        self.markers_publisher.publish(markers)
+        frame, stamp = self.parameters["base_frame"], self.get_clock().now().to_msg()
+        geometry_config = self.service_core.model.config["geometry"]
+        shapes = wrist_shapes(geometry, geometry_config["disc_radius"], geometry_config["disc_thickness"])
+        self.markers_publisher.publish(MarkerArray(markers=[marker_msg(s, frame, stamp) for s in shapes]))
 
     def _publish_diagnostics(self) -> None:
-        stats = self.service_core.stats
-        refused = sum(stats.refused.values())
-        status = DiagnosticStatus(
-            name="wrist_model: model service",
-            hardware_id="gvs_model",
-            level=DiagnosticStatus.OK,
-            message="ready"
-            if not refused
-            else f"ready; {refused} request(s) refused, last: {stats.last_error}",
-        )
-        if refused:
-            status.level = DiagnosticStatus.WARN
-        values = {
-            "n_dof": self.service_core.model.n_dof,
-            "dynamics_calls": stats.calls["compute_dynamics"],
-            "statics_calls": stats.calls["compute_statics"],
-            "dynamics_refused": stats.refused["compute_dynamics"],
-            "statics_refused": stats.refused["compute_statics"],
-            "last_dynamics_ms": 1e3 * stats.last_duration.get("compute_dynamics", float("nan")),
-            "last_statics_ms": 1e3 * stats.last_duration.get("compute_statics", float("nan")),
-            "max_tension_N": self.service_core.limits.max_tension,
-            "max_payload_kg": self.service_core.limits.max_payload_mass,
-            "statics_time_budget_s": self.service_core.limits.statics_time_budget,
-        }
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        core = self.service_core
+        report = service_report(core.stats_snapshot(), core.limits, core.model.n_dof)
+        level = bytes([int(report.level)])
+        status = DiagnosticStatus(name=NAME, hardware_id=HARDWARE_ID, level=level, message=report.message)
+        status.values = [KeyValue(key=key, value=value) for key, value in report.values]
         message = DiagnosticArray(status=[status])
         message.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_publisher.publish(message)

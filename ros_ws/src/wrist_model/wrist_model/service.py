@@ -6,22 +6,25 @@ answer lies: a request outside the wrist's physical domain (``RequestLimits``) i
 computed, and a result that is not finite or leaves that domain is a failure with the reason, never a
 success. Statics run under a time budget.
 
-Thread safety: ``compute_dynamics`` (and ``geometry``) and ``compute_statics`` each use their own copy of the
-model (statics change the payload body of theirs), so one dynamics caller and one statics caller may run at
-the same time; two callers of the same one must not (the node gives each its own mutually exclusive
-callback group). The counters are guarded by a lock.
+Thread safety: any number of callers may run at once. They share one model, which is immutable
+(``rod``): every evaluation writes only its own arrays, and a statics request's payload is an argument of
+its solve (``WristModel.statics(payload_mass=)``), never a change of the model. The counters and the
+configuration the markers show are guarded by a lock (``stats_snapshot``).
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import threading
 import time
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from . import markers
 from .wrist import WristModel
 
 PAYLOAD_MARGIN = 2.0  # the payload bound is this many times the hand's design payload (hand.max_payload)
@@ -192,11 +195,15 @@ class ModelService:
         self.set_model(model, limits)
 
     def set_model(self, model: WristModel, limits: RequestLimits | None = None) -> None:
-        """Use ``model`` (and a copy of it for statics) from the next request on; limits default to its own."""
-        statics_model = WristModel(model.config) if isinstance(model, WristModel) else model
+        """Use ``model`` from the next request on; limits default to its own."""
         self.limits = limits or RequestLimits.from_wrist(model)
-        self.model, self.statics_model = model, statics_model
+        self.model = model
         self.last_q = np.zeros(model.n_dof)  # shown by the markers; only ever a configuration in the domain
+
+    def stats_snapshot(self) -> ServiceStats:
+        """A copy of the counters, consistent (taken under their lock) while requests run."""
+        with self._lock:
+            return copy.deepcopy(self.stats)
 
     # -- requests ---------------------------------------------------------------------------------------
     def _tensions(self, values) -> np.ndarray:
@@ -280,7 +287,7 @@ class ModelService:
         """Equilibrium q, tip pose, wrist angles and tendon lengths under τ and a payload at the hand."""
         self._count("compute_statics")
         start = time.perf_counter()
-        model = self.statics_model
+        model = self.model
         try:
             tension_vec = self._tensions(tensions)
             payload = self._payload(payload_mass)
@@ -309,18 +316,31 @@ class ModelService:
         return StaticsAnswer(True, "", q, tip_pose, angles, lengths)
 
     def geometry(self, q=None) -> dict[str, np.ndarray] | None:
-        """Disc poses (n, 4, 4), backbone points (m, 3) and tendon paths (5, m, 3) for the markers; None if
-        any of it is not finite (markers never carry a non-finite point)."""
+        """Disc poses, backbone points and tendon paths at ``q`` (default: the last configuration computed)
+        for the markers (``markers.wrist_geometry``); None if any of it is not finite."""
         model = self.model
         q = self.last_q if q is None else q
         if np.shape(q) != (model.n_dof,):  # the model was just swapped: show its rest shape
             q = np.zeros(model.n_dof)
-        try:
-            kin = model.kinematics(q)
-            backbone = kin.g[:, :3, 3]
-            offsets = [t.offset(model.grid.s) for t in model.tendons]  # (m, 3) each, section frame
-            paths = np.stack([backbone + np.einsum("nij,nj->ni", kin.g[:, :3, :3], d) for d in offsets])
-            geometry = {"discs": model.disc_poses(q), "backbone": backbone, "tendons": paths}
-        except (ValueError, ArithmeticError):  # a q that is not finite
-            return None
-        return geometry if all(np.all(np.isfinite(v)) for v in geometry.values()) else None
+        return markers.wrist_geometry(model, q)
+
+
+def tension_problem(model: WristModel, values: Mapping) -> str | None:
+    """Why ``values["max_tension"]`` (N; 0 = derived) does not fit the motors of ``model``'s description, or
+    None: a bound at or below the pretension refuses the tensions every tendon rests at, one above the stall
+    tension admits tensions no motor can pull. ``values["wrist_config"]`` names the description ('' = the
+    package's)."""
+    limit = values["max_tension"]
+    if limit == 0.0:
+        return None
+    motors = model.config["motors"]
+    pretension = float(motors["pretension"])
+    stall = float(motors["max_torque"]) / float(motors["spool_radius"])
+    if pretension < limit <= stall:
+        return None
+    wrist = values["wrist_config"] or "wrist_model's config/wrist.yaml"
+    return (
+        f"max_tension ({limit} N) must be above the pretension ({pretension:g} N, motors.pretension) and at "
+        f"most the stall tension ({stall:.2f} N, motors.max_torque / motors.spool_radius) of wrist_config "
+        f"({wrist}); 0 = the stall tension"
+    )
