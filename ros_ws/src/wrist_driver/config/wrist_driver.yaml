@@ -27,7 +27,23 @@ wrist_driver:
     handshake_timeout: 4.0
     # [configure] Pause between reconnection attempts while the device is gone (s).
     reconnect_period: 0.5
-    # [configure] Status poll period (s) = /wrist/motor_state period. Each poll also feeds the watchdog.
+    # [configure] What paces the STATUS polls that become /wrist/motor_state (each poll also feeds the
+    # firmware watchdog):
+    #   node: a timer on the node's clock asks the I/O thread for one poll every status_period, and its reply
+    #         is published stamped with the node time it was asked at: one motor state per poll, its stamp
+    #         when the device was asked (within one exchange, <= 6 ms at 115200 Bd: a command in flight, then
+    #         the poll). On the simulated rig (sim time, lockstep) that is exactly the emulated device's state
+    #         at that sim time. The I/O thread polls by itself only when no STATUS went out for
+    #         heartbeat_period (instead of a heartbeat: the device stays supervised while the node clock
+    #         stands still); those replies are never published.
+    #   wall: the I/O thread polls every status_period of wall time, and a node-clock timer republishes the
+    #         newest reply stamped with the node time then (up to a period after it was read).
+    status_clock: node
+    # [configure] Status poll period (s) = /wrist/motor_state period, on the clock status_clock names. Not
+    # below 0.02 on the real board: at 115200 Bd a STATUS exchange is 6.0 ms of the link and a SET_MOTION
+    # 4.7 ms (bench/driver.md), so the controller's 100 Hz commands and 50 Hz polls keep it 77 % busy, and
+    # 100 Hz polls would need 107 %. The simulated rig's pty has no baud rate: the sim graph polls at its
+    # clock's 0.01 s.
     status_period: 0.02
     # [configure] Heartbeat period when there is nothing else to send (s); well inside the firmware's 200 ms
     # watchdog.

@@ -5,6 +5,19 @@ calls :meth:`service` in a loop; other threads hand it targets and their velocit
 :meth:`submit_motion` (or fixed targets with :meth:`submit_targets`) and read :meth:`snapshot`. Lifecycle
 transitions call :meth:`connect`, :meth:`set_enabled` and :meth:`close`.
 
+Who paces the STATUS polls (``status_clock``):
+
+- ``"wall"``: the I/O thread polls every ``status_period`` of its own (wall) clock; the newest reply is in
+  :meth:`snapshot`, for whoever republishes it.
+- ``"node"``: the node asks for each poll with :meth:`request_status`, tagged with its own time (its node
+  clock, sim time under the simulated rig); the I/O thread makes one STATUS exchange for it, before anything
+  else it has to send, and hands the reply with that tag to ``on_status`` (on the I/O thread). A request not
+  yet served is replaced by a newer one (``status_polls_superseded``); one that cannot be served (link down,
+  a reboot found instead) is dropped and counted (``status_polls_dropped``), never answered later with
+  another instant's state. The I/O thread still polls on its own when no STATUS was exchanged for
+  ``heartbeat_period`` (instead of a HEARTBEAT), so the device stays supervised (watchdog trips, enable,
+  reboots) while the node clock stands still; those replies go to :meth:`snapshot` only.
+
 Recovery rules: a transport error or a request unanswered after all retries marks the link DISCONNECTED and
 the port is reopened every ``reconnect_period`` until a handshake succeeds (a stable /dev/serial/by-id path
 finds the device again after it re-enumerates). Every handshake reads the device's boot id (HELLO_REPLY):
@@ -44,6 +57,9 @@ from wrist_driver.link import (
 from wrist_driver.mapping import MotorMapping
 from wrist_driver.messages import PROTOCOL_VERSION, BodyError, HelloReply, NakReason, Status
 
+STATUS_CLOCKS = ("node", "wall")
+"""Who paces the STATUS polls: the node (request_status) or the I/O thread's wall clock (module docstring)."""
+
 
 class ConnectionState(enum.Enum):
     CLOSED = "closed"
@@ -77,6 +93,16 @@ class ConnectionSettings:
     status_period: float = 0.02
     heartbeat_period: float = 0.05
     restore_positions_after_reset: bool = True
+    status_clock: str = "wall"  # one of STATUS_CLOCKS
+
+    def __post_init__(self) -> None:
+        if self.status_clock not in STATUS_CLOCKS:
+            raise ValueError(f"status_clock must be one of {list(STATUS_CLOCKS)}, got {self.status_clock!r}")
+
+    @property
+    def own_poll_period(self) -> float:
+        """Wall time (s) after which the I/O thread polls STATUS by itself (module docstring)."""
+        return self.status_period if self.status_clock == "wall" else self.heartbeat_period
 
 
 def open_serial(port: str, baud_rate: int) -> SerialPort:
@@ -101,6 +127,12 @@ class ConnectionCounters:
     targets_superseded: int = 0  # replaced by a newer command before the link was free to send them
     targets_failed: int = 0
     failures_by_reason: dict[str, int] = field(default_factory=dict)
+    # status_clock "node": polls asked for (request_status), answered (handed to on_status), replaced by a
+    # newer request before they were served, dropped (not connected, link lost, a reboot found instead)
+    status_polls_requested: int = 0
+    status_polls_answered: int = 0
+    status_polls_superseded: int = 0
+    status_polls_dropped: int = 0
 
 
 @dataclass(frozen=True)
@@ -140,8 +172,12 @@ class DeviceConnection:
         log: Callable[[str], None] = lambda _message: None,
         warn: Callable[[str], None] | None = None,
         previous_boot: BootRecord | None = None,
+        on_status: Callable[[int, Status], None] | None = None,
     ) -> None:
         self.settings = settings
+        # status_clock "node": called on the I/O thread with (the request's tag, its STATUS), outside the locks
+        self._on_status = on_status
+        self._status_request: int | None = None  # tag of the poll asked for and not yet served
         self.mapping = mapping
         self._open_port = open_port
         self._clock = clock
@@ -191,6 +227,7 @@ class DeviceConnection:
             self._state = ConnectionState.CLOSED
             self._enabled_wanted = False
             self._pending_targets = None
+            self._drop_status_request()
         self._work.set()
         with self._io_lock:
             if self._link is not None and was_connected:
@@ -284,6 +321,21 @@ class DeviceConnection:
         """Queue fixed step targets (velocity 0) for the I/O thread; a newer command replaces one not yet sent."""
         self.submit_motion(targets, [0] * len(targets))
 
+    def request_status(self, tag: int) -> bool:
+        """status_clock "node": ask the I/O thread for one STATUS exchange, its reply handed to ``on_status``
+        with ``tag`` (the node's time of the request, ns). False (counted as dropped) when not connected: no
+        reply will come. A request not yet served is replaced (counted as superseded)."""
+        with self._lock:
+            self.counters.status_polls_requested += 1
+            if self._state != ConnectionState.CONNECTED:
+                self.counters.status_polls_dropped += 1
+                return False
+            if self._status_request is not None:
+                self.counters.status_polls_superseded += 1
+            self._status_request = tag
+        self._work.set()
+        return True
+
     def wait_for_work(self, timeout: float) -> None:
         """For the I/O thread between service() rounds: sleep up to ``timeout`` s, less if targets arrive."""
         self._work.wait(timeout)
@@ -304,10 +356,13 @@ class DeviceConnection:
 
     # -- I/O thread -----------------------------------------------------------------------------
     def service(self) -> float:
-        """One round of I/O: reconnect, send targets, poll status or heartbeat. Returns the idle time (s)."""
+        """One round of I/O, one exchange: reconnect, or else a requested STATUS, a STATUS due, targets or a
+        heartbeat, in that order. Returns the idle time (s)."""
         self._work.clear()  # before looking for targets: one submitted after this wakes the next wait
         with self._lock:
             state, next_attempt = self._state, self._next_attempt
+            if state != ConnectionState.CONNECTED:
+                self._drop_status_request()  # answered after the reconnect, it would hold a later state
         if state == ConnectionState.CLOSED:
             return 0.05
         if state == ConnectionState.DISCONNECTED:
@@ -315,21 +370,31 @@ class DeviceConnection:
                 self._reconnect()
             with self._lock:
                 return max(0.0, self._next_attempt - self._clock())
+        answered: tuple[int, Status] | None = None
         with self._io_lock:
             with self._lock:
                 link = self._connected_link()
                 if link is None:
                     return 0.0  # closed or lost meanwhile
                 now = self._clock()
-                status_due = (
-                    self._status_time is None or now - self._status_time >= self.settings.status_period
+                request, self._status_request = self._status_request, None
+                status_due = request is None and (
+                    self._status_time is None or now - self._status_time >= self.settings.own_poll_period
                 )
                 targets = None
-                if self._pending_targets is not None and not status_due:
+                if self._pending_targets is not None and request is None and not status_due:
                     targets, self._pending_targets = self._pending_targets, None
                 heartbeat_due = now - self._last_tx >= self.settings.heartbeat_period
             try:
-                if targets is not None:
+                if request is not None:
+                    status = self._refresh_status(link)
+                    if status is None:  # the device rebooted: that STATUS is no state of the motors
+                        with self._lock:
+                            self.counters.status_polls_dropped += 1
+                    else:
+                        answered = (request, status)  # the device's state, whatever supervision finds next
+                    self._supervise(link)
+                elif targets is not None:
                     self._send_targets(link, targets)
                 elif status_due:
                     self._refresh_status(link)
@@ -339,16 +404,29 @@ class DeviceConnection:
                     with self._lock:
                         self._last_tx = self._clock()
             except LinkError as error:
+                if request is not None and answered is None:
+                    with self._lock:
+                        self.counters.status_polls_dropped += 1
                 self._on_link_error(error)
-                return 0.0
+                if answered is None:
+                    return 0.0
+        if answered is not None:
+            with self._lock:
+                self.counters.status_polls_answered += 1
+            if self._on_status is not None:
+                self._on_status(*answered)
         with self._lock:
-            if self._pending_targets is not None or self._status_time is None:
+            if (
+                self._pending_targets is not None
+                or self._status_request is not None
+                or self._status_time is None
+            ):
                 return 0.0
             now = self._clock()
             return max(
                 0.0,
                 min(
-                    self._status_time + self.settings.status_period - now,
+                    self._status_time + self.settings.own_poll_period - now,
                     self._last_tx + self.settings.heartbeat_period - now,
                 ),
             )
@@ -569,13 +647,21 @@ class DeviceConnection:
             self.counters.failures_by_reason[key] = self.counters.failures_by_reason.get(key, 0) + 1
             self.last_failure = f"targets not applied: {error}"
 
-    def _refresh_status(self, link: DeviceLink) -> None:
+    def _drop_status_request(self) -> None:
+        """Forget a requested poll that will not be served (called with ``_lock`` held)."""
+        if self._status_request is not None:
+            self._status_request = None
+            self.counters.status_polls_dropped += 1
+
+    def _refresh_status(self, link: DeviceLink) -> Status | None:
+        """One STATUS exchange; the reply (also kept for :meth:`snapshot`), or None when it showed a reboot
+        (handled here: the device's counts then describe no shaft)."""
         try:
             status = link.status()
         except NakError as error:
             if is_not_ready(error):
                 self._handle_reboot(link)
-                return
+                return None
             raise
         now = self._clock()
         with self._lock:
@@ -587,6 +673,8 @@ class DeviceConnection:
                 self._last_tx = now
         if rebooted:
             self._handle_reboot(link)
+            return None
+        return status
 
     def _supervise(self, link: DeviceLink) -> None:
         """React to what STATUS says: count watchdog trips, bring the motors to the enable state wanted."""

@@ -168,6 +168,10 @@ def driver_report(
             ("targets_sent", str(snapshot.counters.targets_sent)),
             ("targets_superseded", str(snapshot.counters.targets_superseded)),
             ("targets_failed", str(snapshot.counters.targets_failed)),
+            ("status_polls_requested", str(snapshot.counters.status_polls_requested)),
+            ("status_polls_answered", str(snapshot.counters.status_polls_answered)),
+            ("status_polls_superseded", str(snapshot.counters.status_polls_superseded)),
+            ("status_polls_dropped", str(snapshot.counters.status_polls_dropped)),
             ("last_link_error", snapshot.last_error),
             ("last_target_failure", snapshot.last_failure),
         ]

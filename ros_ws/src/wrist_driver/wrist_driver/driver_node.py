@@ -7,7 +7,11 @@ Subscribes  /wrist/tendon_command (wrist_interfaces/TendonCommand): lengths and 
             within the command envelope (tension, length, travel: wrist_driver.commands; rate:
             wrist_driver.supervision), from one publisher at a time (told apart by their gids:
             wrist_driver.publisher_gid), and held where they are when they stop (the command watchdog).
-Publishes   /wrist/motor_state (sensor_msgs/JointState of motor_1..4: shaft angle rad, rad/s; while active),
+Publishes   /wrist/motor_state (sensor_msgs/JointState of motor_1..4: shaft angle rad, rad/s; while active):
+            with status_clock "node" one per STATUS poll that a node-clock timer asks for every status_period,
+            stamped with the node time it asked at (so in the simulated rig's lockstep it is the emulated
+            device's state at that sim time); with "wall" the newest reply of the I/O thread's own wall-clock
+            polls, republished on a node-clock timer stamped with the node time then,
             /diagnostics (diagnostic_msgs/DiagnosticArray, in every lifecycle state; ERROR within 1 s of a
             dead peer: sim time that stopped, or the commanding node gone from the graph).
 Lifecycle   configure: open the port and handshake (coping with the Mega's reset on open), send the limits;
@@ -58,6 +62,7 @@ from std_srvs.srv import Trigger
 
 from wrist_driver.commands import CommandEnvelope, decide
 from wrist_driver.connection import (
+    STATUS_CLOCKS,
     BootRecord,
     ConnectionSettings,
     ConnectionState,
@@ -75,6 +80,7 @@ from wrist_driver.diagnostics import (
     driver_report,
 )
 from wrist_driver.mapping import MOTOR_NAMES, MotorMapping
+from wrist_driver.messages import Status
 from wrist_driver.peers import ClockWatch, CommanderWatch
 from wrist_driver.publisher_gid import PublisherAwareExecutor, gid_text, mark, taker
 from wrist_driver.stepper import MOTION_LEAD_MS
@@ -134,7 +140,20 @@ CONFIGURE = (
     _spec("max_retries", "retransmissions before the link counts as lost", "int", (0, 20)),
     _spec("handshake_timeout", "how long configure keeps sending HELLO (s)", bounds=(0.1, 30.0)),
     _spec("reconnect_period", "pause between reconnection attempts (s)", bounds=(0.01, 30.0)),
-    _spec("status_period", "status poll and /wrist/motor_state period (s)", bounds=(0.002, 0.1)),
+    ParameterSpec(
+        "status_clock",
+        "what paces the STATUS polls that become /wrist/motor_state: node = a node-clock timer asks for one "
+        "poll every status_period, published stamped with that node time (deterministic in the simulated "
+        "rig's lockstep); wall = the I/O thread polls every status_period of wall time and a node-clock timer "
+        "republishes the newest reply",
+        kind="string",
+        choices=STATUS_CLOCKS,
+    ),
+    _spec(
+        "status_period",
+        "STATUS poll and /wrist/motor_state period (s; on the clock status_clock names)",
+        bounds=(0.002, 0.1),
+    ),
     _spec("heartbeat_period", "heartbeat period when idle (s); below the watchdog", bounds=(0.005, 0.15)),
     _spec(
         "restore_positions_after_reset",
@@ -260,6 +279,7 @@ def build_settings(values: dict) -> ConnectionSettings:
         status_period=values["status_period"],
         heartbeat_period=values["heartbeat_period"],
         restore_positions_after_reset=values["restore_positions_after_reset"],
+        status_clock=values["status_clock"],
     )
 
 
@@ -308,6 +328,7 @@ class DriverNode(LifecycleNode):
         self._io_thread: threading.Thread | None = None
         self._io_stop = threading.Event()
         self._published_status_time: float | None = None
+        self._status_timer = None  # node clock, status_period: polls (status_clock node) or republishing
         self._motion_lead = (
             MOTION_LEAD_MS / 1000
         )  # s; the firmware's own, from its handshake, once configured
@@ -331,7 +352,6 @@ class DriverNode(LifecycleNode):
         self.create_timer(self.parameters["diagnostics_period"], self._publish_diagnostics, clock=steady)
         # The peers on the steady clock too: a stopped /clock stops the node clock with it.
         self.create_timer(PEER_WATCH_PERIOD, self._watch_peers, clock=steady)
-        self.create_timer(self.parameters["status_period"], self._publish_motor_state)
         if self.parameters["autostart"]:
             # Retried on the wall clock until the device answers: under the simulated rig the port appears
             # only once wrist_sim is up, and sim time does not run before its first /clock.
@@ -368,6 +388,7 @@ class DriverNode(LifecycleNode):
                 log=self.get_logger().info,
                 warn=self.get_logger().warning,
                 previous_boot=self._boot_record,
+                on_status=self._publish_polled_status,
             )
             hello = connection.connect()
         except (DeviceConnectionError, ValueError) as error:
@@ -391,6 +412,13 @@ class DriverNode(LifecycleNode):
         self.arbiter, self.watchdog = SourceArbiter(timeout), CommandWatchdog(timeout)
         # On the node clock, as the commands' stamps: a sim paused in lockstep trips nothing.
         self._watchdog_timer = self.create_timer(timeout / 4, self._check_command_watchdog)
+        # On the node clock too. Under sim time a timer created at a /clock instant with the clock's own
+        # period fires once at every /clock, its now() that instant (rcl skips periods it missed, and the
+        # lockstep publishes the next /clock only once this one's motor state came): one poll per step.
+        node_polls = settings.status_clock == "node"
+        self._status_timer = self.create_timer(
+            settings.status_period, self._request_status if node_polls else self._publish_motor_state
+        )
         self._io_stop.clear()
         self._io_thread = threading.Thread(target=self._io_loop, name="wrist-driver-io", daemon=True)
         self._io_thread.start()
@@ -499,10 +527,11 @@ class DriverNode(LifecycleNode):
         self.commander.forget()
 
     def _close(self) -> None:
-        if self._watchdog_timer is not None:
-            with contextlib.suppress(*SHUTDOWN_ERRORS):  # closing after SIGINT shut the context down
-                self.destroy_timer(self._watchdog_timer)
-            self._watchdog_timer = None
+        for timer in (self._watchdog_timer, self._status_timer):
+            if timer is not None:
+                with contextlib.suppress(*SHUTDOWN_ERRORS):  # closing after SIGINT shut the context down
+                    self.destroy_timer(timer)
+        self._watchdog_timer = self._status_timer = None
         self._restart_supervision()
         self._io_stop.set()
         if self.connection is not None:
@@ -693,6 +722,7 @@ class DriverNode(LifecycleNode):
         self.get_logger().warning(reason, throttle_duration_sec=1.0)
 
     def _publish_motor_state(self) -> None:
+        """status_clock wall, on the node-clock timer: the newest reply of the I/O thread's own polls."""
         if self.connection is None or self.lifecycle_state != "active":
             return
         snapshot = self.connection.snapshot()
@@ -700,8 +730,23 @@ class DriverNode(LifecycleNode):
         if status is None or snapshot.status_time == self._published_status_time:
             return
         self._published_status_time = snapshot.status_time
+        self._publish_status(self.get_clock().now().nanoseconds, status)
+
+    def _request_status(self) -> None:
+        """status_clock node, on the node-clock timer: one STATUS poll, its reply to be stamped with now."""
+        connection = self.connection
+        if connection is None or self.lifecycle_state != "active":
+            return
+        connection.request_status(self.get_clock().now().nanoseconds)
+
+    def _publish_polled_status(self, stamp_ns: int, status: Status) -> None:
+        """status_clock node, on the I/O thread: the reply to the poll asked for at node time stamp_ns."""
+        if self.lifecycle_state == "active" and self.mapping is not None:
+            self._publish_status(stamp_ns, status)
+
+    def _publish_status(self, stamp_ns: int, status: Status) -> None:
         message = JointState(name=list(self.mapping.names))
-        message.header.stamp = self.get_clock().now().to_msg()
+        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         message.position = [float(a) for a in self.mapping.shaft_angles(status.positions)]
         message.velocity = [float(a) for a in self.mapping.shaft_angles(status.velocities)]
         self._publish(self.motor_state_pub, message)
@@ -758,7 +803,7 @@ class DriverNode(LifecycleNode):
             self.configure_error,
             self.configure_failures,
             self._supervision(wall),
-            self.described.diagnostic_values(self.parameters),
+            [*self._polling(), *self.described.diagnostic_values(self.parameters)],
         )
         status = DiagnosticStatus(
             level=bytes([int(report.level)]),
@@ -771,6 +816,15 @@ class DriverNode(LifecycleNode):
         array.header.stamp = self.get_clock().now().to_msg()
         self._publish(self.diagnostics_pub, array)
         return report
+
+    def _polling(self) -> list[tuple[str, str]]:
+        """How /wrist/motor_state is paced (the configured connection's, else the parameters'): the
+        simulated rig reads these to know whether to wait for a motor state at each /clock."""
+        if self.connection is not None:
+            clock, period = self.connection.settings.status_clock, self.connection.settings.status_period
+        else:
+            clock, period = self.parameters["status_clock"], self.parameters["status_period"]
+        return [("status_clock", clock), ("status_period_s", f"{period:g}")]
 
     def _supervision(self, wall: float) -> Supervision:
         """The command supervision's state for /diagnostics; ``wall`` is the steady time now."""

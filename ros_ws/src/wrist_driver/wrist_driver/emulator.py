@@ -26,6 +26,9 @@ API (the simulated rig, wrist_sim, uses exactly this)::
     emulator.step(dt)             # autostep=False only: advance the motion by dt seconds (whole ms carried)
     emulator.targets_received     # SET_TARGETS and SET_MOTION requests executed and acknowledged (retries
                                   # answered from the cache not counted): a lockstep's "reached"
+    emulator.status_replies       # GET_STATUS requests answered with a new STATUS (retries answered from the
+                                  # cache not counted), and emulator.last_status_time: the `clock` time the
+                                  # newest was taken at (None before the first): which instant's state it holds
     emulator.feedforward          # np.ndarray[int64]: each target's velocity (millisteps/s; 0 = fixed target)
     emulator.last_frame_ms        # device time (ms, on `clock`) of the last valid frame (feeds the watchdog)
     emulator.on_frames = f        # f() is called on the I/O thread after each batch of frames was handled
@@ -147,6 +150,8 @@ class DeviceEmulator:
         # (step time due, each channel's commanded state as the request left it)
         self._delayed_targets: list[tuple[float, list[Commanded]]] = []
         self.targets_received = 0
+        self.status_replies = 0
+        self.last_status_time: float | None = None
         self.frames_received = 0
         self.replies_sent = 0
         self.resets = 0
@@ -394,16 +399,17 @@ class DeviceEmulator:
         """The device's answer to one frame; counts new targets (SET_TARGETS, SET_MOTION) and delays their
         effect by target_delay."""
         device = self._device
-        new_targets = frame.msg_type in (MsgType.SET_TARGETS, MsgType.SET_MOTION) and device.last_request != (
-            frame.msg_type,
-            frame.seq,
-        )
+        new_request = device.last_request != (frame.msg_type, frame.seq)  # else a retry: the cached reply
+        new_targets = frame.msg_type in (MsgType.SET_TARGETS, MsgType.SET_MOTION) and new_request
         before = [_commanded(c) for c in device.channels]
         counted = [c.position for c in device.channels]
         reply = device.handle(frame, self._now_ms())
         if frame.msg_type == MsgType.SET_POSITION and reply.msg_type == MsgType.ACK:
             # A SET_POSITION redefines the counters; the shafts stay where they are.
             self._shaft_offsets += np.array(counted, dtype=np.int64) - [c.position for c in device.channels]
+        if frame.msg_type == MsgType.GET_STATUS and reply.msg_type == MsgType.STATUS and new_request:
+            self.status_replies += 1
+            self.last_status_time = self._clock()
         if new_targets and reply.msg_type == MsgType.ACK:
             self.targets_received += 1
             if self.target_delay > 0.0 and not self._autostep:
