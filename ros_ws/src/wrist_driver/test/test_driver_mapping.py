@@ -95,3 +95,15 @@ def test_step_rates_agree_with_the_step_targets_along_a_ramp():
     later = mapping.steps_for_angles(mapping.spool_angles(lengths + length_rates, tensions + tension_rates))
     msps = mapping.step_rates_for_angle_rates(mapping.spool_rates(length_rates, tension_rates))
     assert np.abs((later - start) - msps / 1000.0).max() <= 1.0
+
+
+def test_reeled_in_cable_is_the_spool_angle_times_its_radius_with_direction_and_zero():
+    mapping = MotorMapping(spool_radius=0.008, directions=(1, -1, 1, 1), zero_offset_steps=(0, 100, 0, 0))
+    steps = np.array([3200, 100 - 3200, 0, -1600])
+    np.testing.assert_allclose(
+        mapping.reeled_in(steps), [2 * np.pi * 0.008, 2 * np.pi * 0.008, 0.0, -np.pi * 0.008]
+    )
+    # A spool reeling in at one revolution per second, whichever way its motor is wound.
+    np.testing.assert_allclose(
+        mapping.reeling_rates(np.array([3200, -3200, 0, 0])), [2 * np.pi * 0.008, 2 * np.pi * 0.008, 0, 0]
+    )

@@ -12,6 +12,9 @@ Publishes   /wrist/motor_state (sensor_msgs/JointState of motor_1..4: shaft angl
             stamped with the node time it asked at (so in the simulated rig's lockstep it is the emulated
             device's state at that sim time); with "wall" the newest reply of the I/O thread's own wall-clock
             polls, republished on a node-clock timer stamped with the node time then,
+            /wrist/tendon_state (sensor_msgs/JointState of the driven tendons, tendon_1, 2, 4, 5: the cable each
+            spool has reeled in from the zero, m, m/s; the same status and stamp as motor_state, published
+            just before it),
             /diagnostics (diagnostic_msgs/DiagnosticArray, in every lifecycle state; ERROR within 1 s of a
             dead peer: sim time that stopped, or the commanding node gone from the graph).
 Lifecycle   configure: open the port and handshake (coping with the Mega's reset on open), send the limits;
@@ -95,6 +98,7 @@ NODE_NAME = "wrist_driver"
 # resolved names (its endpoints' topic_name).
 COMMAND_TOPIC = "wrist/tendon_command"
 MOTOR_STATE_TOPIC = "wrist/motor_state"
+TENDON_STATE_TOPIC = "wrist/tendon_state"
 DIAGNOSTICS_TOPIC = "diagnostics"
 ZERO_SERVICE = "~/zero"
 CLOCK_TOPIC = "/clock"  # absolute, as rclpy's TimeSource subscribes to it
@@ -340,6 +344,9 @@ class DriverNode(LifecycleNode):
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.motor_state_pub = self.create_lifecycle_publisher(JointState, MOTOR_STATE_TOPIC, 10)
+        # The same status through the transmission: the cable each driven tendon's spool holds in (the
+        # controller's state estimator). Before motor_state, which the simulated rig's lockstep waits for.
+        self.tendon_state_pub = self.create_lifecycle_publisher(JointState, TENDON_STATE_TOPIC, 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.command_subscription = self.create_subscription(
             TendonCommand, COMMAND_TOPIC, self._on_command, 10
@@ -745,6 +752,12 @@ class DriverNode(LifecycleNode):
             self._publish_status(stamp_ns, status)
 
     def _publish_status(self, stamp_ns: int, status: Status) -> None:
+        mapping = self.mapping
+        tendons = JointState(name=[f"tendon_{i}" for i in mapping.motor_tendons])
+        tendons.header.stamp.sec, tendons.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        tendons.position = [float(s) for s in mapping.reeled_in(status.positions)]
+        tendons.velocity = [float(v) for v in mapping.reeling_rates(status.velocities)]
+        self._publish(self.tendon_state_pub, tendons)
         message = JointState(name=list(self.mapping.names))
         message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         message.position = [float(a) for a in self.mapping.shaft_angles(status.positions)]

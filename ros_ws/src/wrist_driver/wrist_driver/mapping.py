@@ -130,6 +130,16 @@ class MotorMapping:
         relative = np.asarray(steps, dtype=np.int64) - np.asarray(self.zero_offset_steps, dtype=np.int64)
         return np.asarray(self.directions) * relative / self.steps_per_radian
 
+    def reeled_in(self, steps: np.ndarray) -> np.ndarray:
+        """Δs = r θ: the cable (m) each spool has reeled in from the zero, for its step count."""
+        return self.angles_for_steps(steps) * self.spool_radius
+
+    def reeling_rates(self, step_rates: np.ndarray) -> np.ndarray:
+        """d(Δs)/dt = r σ ṅ 2π / N (m/s) for step rates ṅ (steps/s)."""
+        return (
+            np.asarray(self.directions) * np.asarray(step_rates, dtype=np.float64) / self.steps_per_radian
+        ) * self.spool_radius
+
     def shaft_angles(self, steps: np.ndarray) -> np.ndarray:
         """Motor shaft angle (rad) as the shaft turns: step count × 2π / N, no direction or offset applied."""
         return np.asarray(steps, dtype=np.float64) / self.steps_per_radian
