@@ -95,7 +95,13 @@ class DemoProbe:
         from std_srvs.srv import SetBool
         from trajectory_msgs.msg import JointTrajectory
 
-        from wrist_interfaces.msg import ArucoMarkers, ControllerState, ModelEstimate, TendonCommand
+        from wrist_interfaces.msg import (
+            ArucoMarkers,
+            ControllerState,
+            ModelEstimate,
+            StateEstimate,
+            TendonCommand,
+        )
 
         self.serialize = serialize_message
         self.mcap = McapRecorder(mcap_path)
@@ -122,6 +128,8 @@ class DemoProbe:
         for topic, msg_type, qos in (
             ("/aruco/markers", ArucoMarkers, deep),
             ("/wrist/motor_state", JointState, deep),
+            ("/wrist/tendon_state", JointState, deep),
+            ("/wrist/state_estimate", StateEstimate, deep),
             ("/sim/tracker/joint_states", JointState, deep),
             ("/clock", Clock, deep),
         ):
