@@ -72,3 +72,13 @@ def test_a_step_too_large_to_converge_raises():
     integrator = ImplicitIntegrator(model, dt=5.0, max_iterations=2)
     with pytest.raises(IntegrationError, match="did not converge"):
         integrator.step(np.zeros(model.n_dof), np.full(model.n_dof, 50.0), model.motor_tensions([40] * 4, 40))
+
+
+def test_the_newton_kernels_step_is_packed_in_the_order_of_its_fields():
+    """``pack_step`` lists the fields by keyword and returns them as the kernel unpacks them (ThetaStep)."""
+    from wrist_model.kernels_arrays import ThetaStep, pack_step
+
+    fields = {name: f"<{name}>" for name in ThetaStep._fields}
+    assert ThetaStep(*pack_step(**fields)) == ThetaStep(**fields)
+    with pytest.raises(TypeError):
+        pack_step(**dict.fromkeys(ThetaStep._fields[1:], 0.0))  # every field is required

@@ -67,9 +67,28 @@ class ThetaStep(NamedTuple):
     max_iterations: int
 
 
-def pack_step(**fields) -> tuple:
-    """The plain tuple ``theta_newton`` takes, from the ``ThetaStep`` fields by keyword (all required)."""
-    return tuple(ThetaStep(**fields))
+def pack_step(
+    *,
+    q,
+    qd,
+    v_t,
+    tensions,
+    stiffness,
+    rest_length,
+    max_tension,
+    jacobian_inverse,
+    th,
+    h,
+    damping_extra,
+    tol,
+    max_iterations,
+) -> tuple:
+    """The plain tuple ``theta_newton`` takes, ``tuple(ThetaStep(...))``, from its fields by keyword (a test
+    holds the two orders equal; this is a sixth of the cost of building the ThetaStep, on every step)."""
+    return (
+        q, qd, v_t, tensions, stiffness, rest_length, max_tension, jacobian_inverse, th, h, damping_extra, tol,
+        max_iterations,
+    )  # fmt: skip
 
 
 def _plain(arrays: tuple) -> tuple:
