@@ -50,7 +50,7 @@ from wrist_bringup.demo_metrics import (
     segment_metrics,
 )
 from wrist_bringup.demo_program import PROFILES, Program, build_program
-from wrist_bringup.graph import load_graph, with_overrides
+from wrist_bringup.graph import GraphError, load_graph, with_overrides
 from wrist_bringup.graph_runner import child_specs, graph_path
 from wrist_bringup.mcap_record import McapRecorder
 from wrist_bringup.runner import GraphProcesses
@@ -59,7 +59,13 @@ from wrist_control.trajectories import JOINT_NAMES
 
 JOINTS = list(JOINT_NAMES)
 MOTIONS = ("flexion", "extension", "radial", "ulnar")
-CONTROLLERS = {"computed_torque": "computed_torque", "kinematic_pid": "pid"}  # study name -> node mode
+# Study name -> (node mode, overrides). computed_torque_camera is the same law on the camera's joint states
+# alone (the state estimator off): the difference is what fusing the spools' positions is worth.
+CONTROLLERS = {
+    "computed_torque": ("computed_torque", []),
+    "computed_torque_camera": ("computed_torque", ["wrist_controller.estimator=false"]),
+    "kinematic_pid": ("pid", []),
+}
 # The paper's named failure on its rig: springs softer than the controller's model, and the hand loaded.
 PLANTS = {
     "nominal": [],
@@ -310,8 +316,10 @@ def run_graph(
         f"wrist_sim.real_time_factor={args.real_time_factor}",
         f"wrist_sim.seed={args.seed}",
         *PLANTS[plant],
+        *CONTROLLERS[controller][1],
+        *args.set,
     ]
-    arguments = {"port": link, "mode": CONTROLLERS[controller]}
+    arguments = {"port": link, "mode": CONTROLLERS[controller][0]}
     graph = with_overrides(load_graph(graph_path("sim"), arguments), overrides)
     sim_parameters = {**sim_defaults(), **graph.node("wrist_sim").parameters}
     run_directory = workdir / f"{controller}-{plant}"
@@ -510,7 +518,7 @@ def write_report(directory: Path, summary: dict, infos: list[dict], recordings: 
     for (controller, plant, profile), members in groups.items():
         angle = float(np.mean([r["rmse_angle_deg"] for r in members]))
         rate = float(np.mean([r["rmse_rate_deg_s"] for r in members]))
-        simulation, rig = ("0.027° / 0.031°/s", "0.09° / 0.07°/s") if controller == "computed_torque" else (
+        simulation, rig = ("0.027° / 0.031°/s", "0.09° / 0.07°/s") if controller.startswith("computed_torque") else (
             "0.241° / 0.292°/s", "—")  # fmt: skip
         lines.append(
             f"| {controller} | {plant} | {profile} | {angle:.3f} | {rate:.3f} | {simulation} | {rig} |"
@@ -603,6 +611,11 @@ def run(args) -> int:
     if not args.real_time_factor >= 0.0:
         print(f"demo: --real-time-factor must be >= 0, got {args.real_time_factor}", file=sys.stderr)
         return 2
+    try:  # a bad --set is named before any node starts
+        with_overrides(load_graph(graph_path("sim"), {"port": "/dev/null"}), args.set)
+    except GraphError as error:
+        print(f"demo: --set: {error}", file=sys.stderr)
+        return 2
     segments = [(m, p) for p in profiles for m in motions]
     _stop_on_sigterm()  # from here on nodes run: a SIGTERM must stop them too
     workdir = Path(tempfile.mkdtemp(prefix="wrist-demo-"))
@@ -669,9 +682,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
     parser.add_argument("--motions", default=",".join(MOTIONS), help="comma-separated motions")
     parser.add_argument("--profiles", default="trajectory,step", help="comma-separated: trajectory, step")
-    parser.add_argument("--controllers", default=",".join(CONTROLLERS), help="computed_torque, kinematic_pid")
+    parser.add_argument("--controllers", default=",".join(CONTROLLERS), help=", ".join(CONTROLLERS))
     parser.add_argument("--plants", default=",".join(PLANTS), help="comma-separated plants")
     parser.add_argument("--quick", action="store_true", help="flexion only, computed torque, nominal plant")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NODE.PARAM=VALUE",
+        help="a parameter of a node of every graph run (repeatable), after the study's own",
+    )
     parser.add_argument("--amplitude-deg", type=float, default=50.0, help="motion amplitude (°, at most 50)")
     parser.add_argument("--duration", type=float, default=2.0, help="duration of each move (sim s)")
     parser.add_argument("--settle", type=float, default=3.0, help="time held at the target (sim s)")

@@ -14,7 +14,11 @@ import numpy as np
 from wrist_bringup.demo_metrics import NS, Recording
 
 JOINTS = ("wrist_flexion", "wrist_deviation")
-STYLE = {"computed_torque": ("tab:blue", "dc (computed torque)"), "kinematic_pid": ("tab:orange", "kc (PID)")}
+STYLE = {
+    "computed_torque": ("tab:blue", "dc (computed torque)"),
+    "computed_torque_camera": ("tab:green", "dc, camera only (estimator off)"),
+    "kinematic_pid": ("tab:orange", "kc (PID)"),
+}
 
 
 def _window(recording: Recording, start: float, end: float):
