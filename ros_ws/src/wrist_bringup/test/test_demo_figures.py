@@ -115,3 +115,18 @@ def test_adaptation_summary_reports_the_final_estimate_and_when_it_came_within_1
     assert abs(summary["effective_stiffness_at_50deg"] - truth) < 1e-12
     expected = 10.0 * (1.0 - 0.10 * truth / (1.0 - truth)) - 1.0  # first time within 10 %, after start=1 s
     assert abs(summary["converged_after_s"] - expected) <= 0.1 + 1e-9
+
+
+def test_the_report_sets_the_estimator_on_beside_off_against_the_goals():
+    from wrist_bringup.demo import estimator_section
+
+    def run(controller, motion, angle):
+        return {"controller": controller, "plant": "nominal", "motion": motion, "profile": "trajectory",
+                "rmse_angle_deg": angle, "rmse_rate_deg_s": 0.2, "sse_deg": None}  # fmt: skip
+
+    runs = [run("computed_torque", "flexion", 0.02), run("computed_torque", "radial", 0.04),
+            run("computed_torque_camera", "flexion", 0.05), run("kinematic_pid", "flexion", 3.0)]  # fmt: skip
+    lines = estimator_section(runs)
+    assert "| nominal | trajectory | on | 0.030 | 0.200 | — | 0.027/0.031/0.01 |" in lines
+    assert "| nominal | trajectory | off | 0.050 | 0.200 | — | 0.027/0.031/0.01 |" in lines
+    assert estimator_section([run("kinematic_pid", "flexion", 3.0)]) == []

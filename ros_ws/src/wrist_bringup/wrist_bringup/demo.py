@@ -470,6 +470,47 @@ def _fmt(value, digits: int = 3) -> str:
     return "—" if value is None else f"{value:.{digits}f}"
 
 
+# Issue 10's goals for computed torque, mean over the motions, smooth trajectories: angle RMSE (°), rate RMSE
+# (°/s), steady-state error (°) per plant.
+ACCURACY_GOALS = {"nominal": (0.027, 0.031, 0.01), "mismatch": (0.05, 0.07, 0.02)}
+
+
+def _mean_of(values: list) -> float | None:
+    """The mean of the figures that exist (None where none does: a figure is never made up)."""
+    present = [v for v in values if v is not None]
+    return float(np.mean(present)) if present else None
+
+
+def estimator_section(runs: list[dict]) -> list[str]:
+    """The state estimator on (computed_torque) and off (computed_torque_camera), against the goals."""
+    lines = ["", "## State estimator: the camera fused with the spools' positions, on and off", "",
+             "computed_torque fuses the camera's joint states with the angles the spools' positions give through "
+             "the model (wrist_control estimator.py); computed_torque_camera is the same law on the camera's "
+             "joint states alone. Means over the motions; the goals are the paper's simulation (nominal) and "
+             "its rig's margin (mismatch).", "",
+             "| plant | profile | estimator | RMSE (°) | RMSE rate (°/s) | SSE (°) | goal RMSE / rate / SSE |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    header = len(lines)
+    for plant in PLANTS:
+        for profile in PROFILES:
+            for controller, state in (("computed_torque", "on"), ("computed_torque_camera", "off")):
+                members = [
+                    r
+                    for r in runs
+                    if (r["controller"], r["plant"], r["profile"]) == (controller, plant, profile)
+                ]
+                if not members:
+                    continue
+                angle, rate, sse = (
+                    _mean_of([r[key] for r in members])
+                    for key in ("rmse_angle_deg", "rmse_rate_deg_s", "sse_deg")
+                )
+                goal = "/".join(f"{g:g}" for g in ACCURACY_GOALS[plant]) if profile == "trajectory" else "—"
+                lines.append(f"| {plant} | {profile} | {state} | {_fmt(angle)} | {_fmt(rate)} | {_fmt(sse, 4)} "
+                             f"| {goal} |")  # fmt: skip
+    return lines if len(lines) > header else []
+
+
 def write_report(directory: Path, summary: dict, infos: list[dict], recordings: dict) -> None:
     runs = summary["runs"]
     lines = [
@@ -523,6 +564,7 @@ def write_report(directory: Path, summary: dict, infos: list[dict], recordings: 
         lines.append(
             f"| {controller} | {plant} | {profile} | {angle:.3f} | {rate:.3f} | {simulation} | {rig} |"
         )
+    lines += estimator_section(runs)
     lines += [
         "",
         "## What differs from the paper's setup",
