@@ -43,6 +43,12 @@ nodes:
       # the serial link is real even on the simulated rig; its watchdog and staleness run on sim time).
       reply_timeout: 0.1
       max_retries: 5
+      # One STATUS poll at every /clock step (wrist_sim's clock_period, 0.01 s), asked for on the node's sim
+      # clock and published stamped with it: the lockstep waits for each motor state, so every one holds the
+      # emulated device's state at its stamp, and the controller has it before its next tick (wrist_sim
+      # README). The pty has no baud rate to budget (the real board's 115200 Bd does: wrist_driver.yaml).
+      status_clock: node
+      status_period: 0.01
   - name: aruco_tracker
     package: aruco_tracker
     executable: tracker_node

@@ -15,7 +15,13 @@ and moves on from t_k only once the loop has handled what t_k gave it. One cycle
 3. /clock t_k is published (every clock_period: each message wakes every node); when t_k is a tick of the
    controller (a multiple of control_period), the rig waits for its /wrist/controller_state stamped t_k
    and, if that tick commanded tensions, for the command to reach the emulated device (a new SET_TARGETS
-   executed by the firmware emulator);
+   executed by the firmware emulator); then (:class:`MotorStateLockstep`), while the device is enabled, it
+   waits for the driver's /wrist/motor_state stamped t_k: the driver polls STATUS on its node clock at every
+   /clock (status_clock node, status_period = clock_period) and stamps the reply with the poll's time, and
+   the rig holds the plant and the firmware at t_k until it has it, so its positions and velocities are the
+   device's at t_k whichever of the poll and that tick's command reached the device first (a command
+   changes targets only, and those command_latency later; STATUS reports positions and speeds). The
+   controller, which subscribes to it too, has it before its tick at t_(k+1);
 4. if the host has sent nothing for almost the firmware watchdog (in sim time), the rig waits for a frame:
    the watchdog measures host silence as the loop sees it, so it trips only when the host is really gone;
 5. the plant, the firmware's motion and the camera advance to t_(k+1); the device applies targets
@@ -224,3 +230,128 @@ class LockstepMonitor:
             values[f"{role}_timeouts"] = str(p.timeouts)
         values["lockstep_timeouts"] = str(self.timeouts)
         return values
+
+
+class MotorStateLockstep:
+    """The driver's /wrist/motor_state in the cycle (step 3): when the rig waits for one, and the check that
+    the controller used it.
+
+    The rig waits at /clock t_k > 0 for the motor state stamped t_k when the driver says (on its
+    /diagnostics) that it polls STATUS on its node clock every clock_period, and the emulated device was
+    enabled when /clock t_k went out and still is: a device the driver enabled only after that /clock (an
+    activation) may have missed that step's poll, and a disabled one (driver inactive, link lost and
+    handshaken again) gives none. The wait ends early when the device is disabled meanwhile. After a
+    timeout the rig waits for no motor state again until one arrives (a dead driver would cost a timeout
+    per step until the firmware watchdog, on sim time, trips).
+
+    At the controller's tick t_(k+1), when the rig had the motor state stamped t_k before its /clock, the
+    controller's ``motor_state_stamp`` (when not zero: its estimator fused one) must be t_k: an older one
+    reached it after /clock did, a newer one (stamped t_(k+1)) before its own tick ran; either way the run
+    would not be reproducible. Such ticks are counted as races. (The driver polls at t_(k+1) as the
+    controller ticks, so at its tick t a controller must fuse only motor states stamped before t.)
+
+    ``received`` is called on any thread, the rest on the rig's.
+    """
+
+    def __init__(self, clock_period: float) -> None:
+        if not clock_period > 0.0:
+            raise ValueError(f"clock_period must be > 0 s, got {clock_period}")
+        self.clock_period_ns = round(clock_period * NS)
+        self.problem = "the driver has not said how it polls STATUS (status_clock on its /diagnostics)"
+        self.races = 0
+        self.confirmed_ns: int | None = None  # stamp of the motor state the rig waited for and got, last
+        self._stamps: set[int] = set()  # stamps (ns) received and not yet past
+        self._newest_ns = 0
+        self._lock = threading.Lock()
+        self._silent = False  # a wait timed out: none until a motor state arrives again ...
+        self._silent_since = 0  # ... newer than this (the newest stamp then)
+
+    @property
+    def in_lockstep(self) -> bool:
+        return not self.problem
+
+    def driver_polls(self, status_clock: str, status_period_s: float | None) -> str:
+        """What the driver said it does (its /diagnostics ``status_clock``, ``status_period_s``); returns
+        ``problem``: "" when its motor states can be in lockstep, else why not."""
+        period_ns = None if status_period_s is None else round(status_period_s * NS)
+        if status_clock != "node":
+            self.problem = (
+                f"the driver polls STATUS on the {status_clock or 'unknown'} clock (status_clock "
+                f"{status_clock or '?'}): its /wrist/motor_state follows the machine's load; the lockstep "
+                "needs status_clock node"
+            )
+        elif period_ns != self.clock_period_ns:
+            self.problem = (
+                f"the driver polls STATUS every {status_period_s:g} s of its node clock; the lockstep needs one "
+                f"poll at every /clock: status_period = clock_period ({self.clock_period_ns / NS:g} s)"
+            )
+        else:
+            self.problem = ""
+        return self.problem
+
+    def received(self, stamp_ns: int) -> None:
+        """A /wrist/motor_state stamped stamp_ns arrived (any thread)."""
+        with self._lock:
+            self._stamps.add(stamp_ns)
+            self._newest_ns = max(self._newest_ns, stamp_ns)
+
+    def has(self, stamp_ns: int) -> bool:
+        with self._lock:
+            return stamp_ns in self._stamps
+
+    def due(self, t_ns: int, enabled_at_clock: bool, enabled: bool) -> bool:
+        """Wait at /clock t_ns for the motor state stamped t_ns?"""
+        with self._lock:
+            if self._silent and self._newest_ns > self._silent_since:
+                self._silent = False  # it answers again
+        return self.in_lockstep and t_ns > 0 and enabled_at_clock and enabled and not self._silent
+
+    def at_clock(
+        self,
+        monitor: LockstepMonitor,
+        t_ns: int,
+        enabled_at_clock: bool,
+        enabled: Callable[[], bool],
+        resend: Callable[[], None] | None = None,
+        who: Callable[[], str] | None = None,
+    ) -> bool | None:
+        """The step at /clock t_ns: wait for its motor state if :meth:`due`. None: no wait; True: it came;
+        False: not (the device was disabled meanwhile, the rig stopped, or the timeout, counted)."""
+        with self._lock:
+            self._stamps = {s for s in self._stamps if s >= t_ns}  # older ones came late: no longer awaited
+        self.confirmed_ns = None
+        if not self.due(t_ns, enabled_at_clock, enabled()):
+            return None
+        before = monitor.participants["driver"].timeouts
+        monitor.wait(
+            "driver",
+            f"its /wrist/motor_state stamped {t_ns / NS:.3f} s (the emulated device's state then: a STATUS "
+            "polled on its node clock)",
+            lambda: self.has(t_ns) or not enabled(),
+            resend=resend,
+            who=who,
+        )
+        if monitor.participants["driver"].timeouts > before:
+            with self._lock:
+                self._silent, self._silent_since = True, self._newest_ns
+        got = self.has(t_ns)
+        self.confirmed_ns = t_ns if got else None
+        return got
+
+    def check_tick(self, tick_ns: int, used_ns: int, confirmed_ns: int | None) -> str | None:
+        """The controller's tick at tick_ns fused the motor state stamped used_ns (0: none); confirmed_ns is
+        what :attr:`confirmed_ns` was when /clock tick_ns went out. The race, described (and counted), or None."""
+        if not used_ns or confirmed_ns is None or confirmed_ns != tick_ns - self.clock_period_ns:
+            return None
+        if used_ns == confirmed_ns:
+            return None
+        self.races += 1
+        if used_ns < confirmed_ns:
+            when = "an older one: the newest reached it after /clock did"
+        else:
+            when = "a newer one: it took the motor state of its own tick, which may or may not come first"
+        return (
+            f"lockstep: the controller's tick at {tick_ns / NS:.3f} s fused the motor state stamped "
+            f"{used_ns / NS:.3f} s, not the one stamped {confirmed_ns / NS:.3f} s the rig had before that "
+            f"tick's /clock ({when}); this run is not reproducible ({self.races} so far)"
+        )

@@ -2,10 +2,11 @@
 
 With ``lockstep`` (the default) /clock advances only when the nodes in the loop have handled what the rig
 gave them (wrist_sim.lockstep has the cycle): the tracker each frame, the controller each tick, the driver
-each command. The tracker's joint states (on tracker_joint_states) are relayed to /wrist/joint_states at
-their release time. The loop's delays are the sim parameters camera_latency, tracking_latency and
-command_latency, in sim time, so a run gives the same numbers on a quiet or a busy machine and at any
-real_time_factor. Without lockstep the rig free-runs on its pacing alone (nothing in it waits).
+each command and each /clock's motor state. The tracker's joint states (on tracker_joint_states) are
+relayed to /wrist/joint_states at their release time. The loop's delays are the sim parameters
+camera_latency, tracking_latency and command_latency, in sim time, so a run gives the same numbers on a
+quiet or a busy machine and at any real_time_factor. Without lockstep the rig free-runs on its pacing
+alone (nothing in it waits).
 
 Services  ~/pause (std_srvs/SetBool): true stops /clock at the next step boundary (answered "pausing" until
           it has, then "paused at <sec>.<nanosec> s"), false lets it run; start_paused holds it at 0.
@@ -36,7 +37,7 @@ from aruco_tracker.image_conversion import array_to_image
 from wrist_interfaces.msg import ArucoMarkers, ControllerState
 from wrist_model.description import JOINT_NAMES
 from wrist_parameters.ros import declare, package_defaults
-from wrist_sim.lockstep import LockstepMonitor, LoopTiming, Schedule
+from wrist_sim.lockstep import NS, LockstepMonitor, LoopTiming, MotorStateLockstep, Schedule
 from wrist_sim.parameters import RULES, SPECS
 from wrist_sim.rig import PortInUseError, RigConfig, SimulatedRig
 from wrist_sim.sim_clock import SimClock
@@ -128,9 +129,12 @@ class SimNode(Node):
 
         # Acknowledgements of the loop, received on the executor's threads, read by the rig's thread.
         self._acknowledged_frames: set[int] = set()  # image stamps (ns) the tracker has handled
-        self._controller_states: dict[int, tuple[bool, int]] = {}  # tick (ns) -> (commanded, feedback ns)
+        # tick (ns) -> (commanded, feedback ns, motor state ns: the stamps of what that tick used)
+        self._controller_states: dict[int, tuple[bool, int, int]] = {}
         self._latest_joint_state = 0  # stamp (ns) of the newest /wrist/joint_states seen
         self.feedback_races = 0  # ticks that did not use the newest joint state released before them
+        # The driver's /wrist/motor_state at every /clock, and the controller's use of it (lockstep step 3).
+        self.motor_states = MotorStateLockstep(self.timing.clock_period)
         # The tracker's joint states come in on tracker_joint_states (the sim graph remaps the tracker's
         # output there) and go out on /wrist/joint_states at their release time: the tracker works on a
         # frame while the loop runs, and the controller sees its result exactly when the latency says.
@@ -145,9 +149,11 @@ class SimNode(Node):
             self.on_controller_state,
             50,
         )
+        self.create_subscription(JointState, "wrist/motor_state", self.on_motor_state, 50)
         self._states_lock = threading.Lock()
         self._frame_lock = threading.Lock()
         self._driver_command_publishers = 0  # from the driver's /diagnostics
+        self._driver_polls: tuple[str, float | None] | None = None  # (status_clock, status_period_s) said
         self.create_subscription(DiagnosticArray, "diagnostics", self.on_diagnostics, 10)
         self._pause_requested = p["start_paused"]
         self._paused = threading.Event()
@@ -216,7 +222,12 @@ class SimNode(Node):
             self._controller_states[_ns(message.header.stamp)] = (
                 len(message.tensions) > 0,
                 _ns(message.feedback_stamp),
+                _ns(message.motor_state_stamp),
             )
+        self.monitor.notify()
+
+    def on_motor_state(self, message: JointState) -> None:
+        self.motor_states.received(_ns(message.header.stamp))
         self.monitor.notify()
 
     def _publishers_of(self, topic: str, fallback: str) -> str:
@@ -292,6 +303,25 @@ class SimNode(Node):
             if status.name.endswith(": stepper serial link"):
                 values = {kv.key: kv.value for kv in status.values}
                 self._driver_command_publishers = int(values.get("command_publishers", "0") or 0)
+                self._note_driver_polls(values.get("status_clock", ""), values.get("status_period_s", ""))
+
+    def _note_driver_polls(self, status_clock: str, period: str) -> None:
+        """How the driver says it polls STATUS decides whether the rig waits for its motor states."""
+        try:
+            said = (status_clock, float(period) if period else None)
+        except ValueError:
+            said = (status_clock, None)
+        if said == self._driver_polls:
+            return
+        self._driver_polls = said
+        problem = self.motor_states.driver_polls(*said)
+        if problem:
+            self.get_logger().warning(f"lockstep: /wrist/motor_state is not waited for: {problem}")
+        else:
+            self.get_logger().info(
+                f"lockstep: the driver polls STATUS at every /clock ({said[1]:g} s of its node clock): the rig "
+                "waits for each /wrist/motor_state"
+            )
 
     def _matched_all(self, publisher) -> bool:
         """Every node that subscribes to the publisher's topic (as the rig sees the graph) is matched to it."""
@@ -351,7 +381,12 @@ class SimNode(Node):
                     self._latest_joint_state = frame.stamp
                 self.publish_ready_frames(releases)
             newest_feedback = self._latest_joint_state  # the tracker published it before acknowledging
-            if schedule.clock_due(k):
+            clock_due = schedule.clock_due(k)
+            if clock_due:
+                # As /clock goes out: a device enabled only after it may have missed this step's poll, and the
+                # motor state the controller's tick must have used is the one the rig had by now.
+                enabled_at_clock = rig.emulator.enabled
+                confirmed_motor_state = self.motor_states.confirmed_ns
                 self.publish_clock()
             if lockstep and schedule.tick_due(k):
                 acknowledged = monitor.wait(
@@ -362,7 +397,7 @@ class SimNode(Node):
                     who=lambda: self._publishers_of("wrist/controller_state", "wrist_controller"),
                 )
                 with self._states_lock:
-                    commanded, used = self._controller_states.pop(t_ns, (False, 0))
+                    commanded, used, used_motor_state = self._controller_states.pop(t_ns, (False, 0, 0))
                     for stale in [s for s in self._controller_states if s < t_ns]:
                         del self._controller_states[stale]
                 if acknowledged and used < newest_feedback:
@@ -373,6 +408,13 @@ class SimNode(Node):
                         f"controller after /clock did; this run is not reproducible ({self.feedback_races} so far)",
                         throttle_duration_sec=5.0,
                     )
+                race = (
+                    self.motor_states.check_tick(t_ns, used_motor_state, confirmed_motor_state)
+                    if acknowledged
+                    else None
+                )
+                if race:
+                    self.get_logger().error(race, throttle_duration_sec=5.0)
                 # A driver that disabled the motors (deactivated, or lost the link) forwards nothing: no wait.
                 if acknowledged and commanded and rig.emulator.enabled:
                     commands_expected += 1
@@ -386,6 +428,8 @@ class SimNode(Node):
                     if not reached:  # refused or lost: named in the error; wait for the next one only
                         commands_expected = rig.emulator.targets_received
                 commands_expected = max(commands_expected, rig.emulator.targets_received)
+            if lockstep and clock_due:
+                self.wait_for_motor_state(t_ns, enabled_at_clock)
             if lockstep and rig.emulator.enabled:
                 next_ms = (t_ns + self.timing.step_ns) * 1e-6
                 if next_ms - rig.emulator.last_frame_ms > watchdog_ms - margin_ms:
@@ -401,6 +445,30 @@ class SimNode(Node):
             rig.step()
             self.clock_state.advance()
             k += 1
+
+    def wait_for_motor_state(self, t_ns: int, enabled_at_clock: bool) -> None:
+        """Hold the rig at t_ns until the driver's motor state stamped t_ns came (lockstep step 3)."""
+        emulator = self.rig.emulator
+        got = self.motor_states.at_clock(
+            self.monitor,
+            t_ns,
+            enabled_at_clock,
+            lambda: emulator.enabled,
+            resend=self.publish_clock,  # should /clock t_ns have been lost on the way to the driver
+            who=lambda: self._publishers_of("wrist/motor_state", "wrist_driver"),
+        )
+        if got is False and emulator.enabled and not self.monitor.stopped:
+            served = emulator.last_status_time
+            asked = served is not None and round(served * NS) == t_ns
+            self.get_logger().error(
+                f"lockstep: no /wrist/motor_state stamped {t_ns / NS:.3f} s: the emulated Arduino "
+                + (
+                    "answered a STATUS at that sim time, but the driver published no motor state for it"
+                    if asked
+                    else "got no STATUS request at that sim time (is the driver's status_clock node?)"
+                )
+                + "; the rig waits for the driver's motor states again once one arrives"
+            )
 
     def publish_ready_frames(self, releases: deque[Frame]) -> None:
         """Publish the rendered frames in order, each only once the one before it was handled: a frame lost
@@ -473,11 +541,17 @@ class SimNode(Node):
             level, message = DiagnosticStatus.ERROR, self.failure
         elif monitor.timeouts:
             level, message = DiagnosticStatus.ERROR, last_timeouts[-1]
-        elif self.feedback_races:
+        elif self.feedback_races or self.motor_states.races:
             level = DiagnosticStatus.ERROR
-            message = f"{self.feedback_races} controller ticks did not use the newest joint state"
+            message = (
+                f"{self.feedback_races} controller ticks did not use the newest joint state, "
+                f"{self.motor_states.races} not the motor state of the /clock before them"
+            )
         elif waiting and self.phase == "running":
             level, message = DiagnosticStatus.WARN, waiting
+        elif self.parameters["lockstep"] and self.phase == "running" and not self.motor_states.in_lockstep:
+            level = DiagnosticStatus.WARN
+            message = f"/wrist/motor_state not in lockstep: {self.motor_states.problem}"
         else:
             level, message = DiagnosticStatus.OK, waiting or self.phase
         values = {
@@ -492,9 +566,13 @@ class SimNode(Node):
             "motors_enabled": str(emulator.enabled),
             "watchdog_trips": str(emulator.watchdog_trips),
             "targets_received": str(emulator.targets_received),
+            "status_replies": str(emulator.status_replies),
             "motor_steps": str(np.asarray(emulator.shaft_steps).tolist()),
+            "motor_velocities_steps_s": str(np.asarray(emulator.velocities).tolist()),
             "true_angles_deg": str(np.round(np.rad2deg(angles), 3).tolist()),
             "feedback_races": str(self.feedback_races),
+            "motor_state_lockstep": "true" if self.motor_states.in_lockstep else self.motor_states.problem,
+            "motor_state_races": str(self.motor_states.races),
             **monitor.report(),
         }
         status = DiagnosticStatus(
