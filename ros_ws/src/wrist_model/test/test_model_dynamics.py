@@ -6,21 +6,12 @@ import pytest
 from wrist_model import RodModel
 
 ALL_MODES = ("kx", "ky", "kz", "nx", "ny", "nz")
+SECTION = {"length": 0.1, "EI": 0.12, "GJ": 0.1, "EA": 50.0, "GA": 40.0, "rho_A": 0.2, "rho_J": 1e-5}
 
 
 def _rod(strains=ALL_MODES, order=2):
     rod = RodModel.uniform(
-        length=0.1,
-        EI=0.12,
-        GJ=0.1,
-        EA=50.0,
-        GA=40.0,
-        rho_A=0.2,
-        rho_J=1e-5,
-        strains=strains,
-        order=order,
-        gravity=(0.0, 3.0, -9.81),
-        damping_time=0.01,
+        **SECTION, strains=strains, order=order, gravity=(0.0, 3.0, -9.81), damping_time=0.01
     )
     rod.add_tendon(offset=(0.03, 0.0))
     rod.add_tendon(offset=lambda s: np.column_stack([-0.02 + 0.01 * s, 0.01 * s**2]))
@@ -114,18 +105,7 @@ def test_statics_jacobian_matches_finite_differences():
 
 
 def test_tendon_at_plus_x_bends_the_tip_toward_plus_x():
-    rod = RodModel.uniform(
-        length=0.1,
-        EI=0.12,
-        GJ=0.1,
-        EA=50.0,
-        GA=40.0,
-        rho_A=0.2,
-        rho_J=1e-5,
-        strains=("kx", "ky"),
-        order=1,
-        gravity=(0, 0, 0),
-    )
+    rod = RodModel.uniform(**SECTION, strains=("kx", "ky"), order=1, gravity=(0, 0, 0))
     rod.add_tendon(offset=(0.03, 0.0))
     q = rod.statics(tensions=[3.0])
     assert rod.pose(q, 1.0)[0, 3] > 0.0

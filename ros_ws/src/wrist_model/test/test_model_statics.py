@@ -8,18 +8,11 @@ import pytest
 from wrist_model import RodModel, StaticsConvergenceError, se3
 
 
-def _cantilever(order, strains=("ky",), EI=1.0, length=1.0):
+def _cantilever(order, strains=("ky",), EI=1.0, length=1.0, **section):
+    """A massless rod without gravity, stiff in shear and stretch unless ``section`` says otherwise."""
+    properties = {"GJ": 1.0, "EA": 1e4, "GA": 1e4, "rho_A": 0.0, "rho_J": 0.0, **section}
     return RodModel.uniform(
-        length=length,
-        EI=EI,
-        GJ=1.0,
-        EA=1e4,
-        GA=1e4,
-        rho_A=0.0,
-        rho_J=0.0,
-        strains=strains,
-        order=order,
-        gravity=(0.0, 0.0, 0.0),
+        length=length, EI=EI, strains=strains, order=order, gravity=(0.0, 0.0, 0.0), **properties
     )
 
 
@@ -117,17 +110,14 @@ def test_tapered_section_under_a_tip_moment_matches_the_integrated_curvature():
 
 def test_precurved_rod_rests_on_its_reference_arc():
     kappa, length = 5.0, 0.1
-    rod = RodModel.uniform(
-        length=length,
-        EI=0.1,
+    rod = _cantilever(
+        1,
+        ("kx", "ky"),
+        0.1,
+        length,
         GJ=0.1,
         EA=1e3,
         GA=1e3,
-        rho_A=0.0,
-        rho_J=0.0,
-        strains=("kx", "ky"),
-        order=1,
-        gravity=(0.0, 0.0, 0.0),
         reference_strain=(0.0, kappa, 0.0, 0.0, 0.0, 1.0),
     )
     q = rod.statics()

@@ -139,12 +139,18 @@ _AD_SRC = np.concatenate([_HAT_SRC, _HAT_SRC, _HAT_SRC + 3])
 _AD_SIGN = np.concatenate([_HAT_SIGN] * 3)
 
 
+def _signed_scatter(x, positions, sources, signs, size: int) -> np.ndarray:
+    """size × size matrices, batched over the leading axes of ``x``, holding ±x[sources] at the flat
+    ``positions`` (with ``signs``) and 0 elsewhere: the skew-symmetric and adjoint maps below."""
+    x = np.asarray(x, dtype=float)
+    out = np.zeros((*x.shape[:-1], size * size))
+    out[..., positions] = x[..., sources] * signs
+    return out.reshape(*x.shape[:-1], size, size)
+
+
 def hat3(w: np.ndarray) -> np.ndarray:
     """Skew matrix ŵ with ŵ x = w × x, batched over leading axes of ``w`` (..., 3) -> (..., 3, 3)."""
-    w = np.asarray(w, dtype=float)
-    out = np.zeros((*w.shape[:-1], 9))
-    out[..., _HAT_POS] = w[..., _HAT_SRC] * _HAT_SIGN
-    return out.reshape(*w.shape[:-1], 3, 3)
+    return _signed_scatter(w, _HAT_POS, _HAT_SRC, _HAT_SIGN, 3)
 
 
 def hat(xi: np.ndarray) -> np.ndarray:
@@ -165,10 +171,7 @@ def vee(xi_hat: np.ndarray) -> np.ndarray:
 
 def ad(xi: np.ndarray) -> np.ndarray:
     """Adjoint of the Lie algebra, ad_ξ = [[ω̂, 0], [v̂, ω̂]] (6×6), so that ad_ξ η = [ξ, η]."""
-    xi = np.asarray(xi, dtype=float)
-    out = np.zeros((*xi.shape[:-1], 36))
-    out[..., _AD_POS] = xi[..., _AD_SRC] * _AD_SIGN
-    return out.reshape(*xi.shape[:-1], 6, 6)
+    return _signed_scatter(xi, _AD_POS, _AD_SRC, _AD_SIGN, 6)
 
 
 def coad(xi: np.ndarray) -> np.ndarray:
