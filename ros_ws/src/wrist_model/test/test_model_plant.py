@@ -135,3 +135,23 @@ def test_damped_plant_rings_down_like_the_continuous_wrist():
 
     coarse, fine = swings(0.005), swings(0.000125)
     np.testing.assert_allclose(coarse, fine, rtol=0.05)
+
+
+def test_a_payload_taken_up_by_the_plant_leaves_the_model_it_was_given_unchanged(plant_factory):
+    """``plant.set_payload`` steps the wrist that carries it, from the unloaded zero, exactly as the legacy
+    ``plant.model.set_payload`` (which changed the model in place) did; the model given stays unloaded."""
+    plant, legacy = plant_factory(), plant_factory()
+    given = plant.model
+    plant.set_payload(0.5)
+    legacy.model.set_payload(0.5)
+    for k in range(40):
+        for p in (plant, legacy):
+            p.step(0.01, motor_targets=[0.0, 0.02 * k, 0.0, 0.02 * k])
+    np.testing.assert_array_equal(plant.q, legacy.q)
+    np.testing.assert_array_equal(plant.tensions, legacy.tensions)
+    assert given.payload_mass == 0.0 and plant.model.payload_mass == 0.5
+    np.testing.assert_array_equal(plant.q_pretensioned, given.statics(plant.pretensions))
+    bare = plant_factory()
+    for k in range(40):
+        bare.step(0.01, motor_targets=[0.0, 0.02 * k, 0.0, 0.02 * k])
+    assert plant.angles()[0] > bare.angles()[0] + np.radians(0.1)  # the payload bends it further (0.28°)

@@ -155,6 +155,11 @@ class ImplicitIntegrator:
         self.tol = tol
         self.max_iterations = max_iterations
 
+    def use_model(self, model) -> None:
+        """Go on integrating ``model`` (the same rod carrying other loads, e.g. ``WristModel.with_payload``);
+        the Jacobian kept for the other one is dropped, so the next step makes a fresh one."""
+        self.model, self._jacobian = model, None
+
     def step(
         self,
         q: np.ndarray,

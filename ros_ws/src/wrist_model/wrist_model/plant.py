@@ -146,6 +146,13 @@ class WristPlant:
         model = WristModel(scale_config(nominal.config, mismatch or {})) if mismatch else nominal
         return cls(model, PlantParameters.from_wrist(model, **changes), dt)
 
+    def set_payload(self, mass: float) -> None:
+        """From now on the hand holds ``mass`` kg (0: nothing): the plant goes on with
+        ``model.with_payload(mass)``; its zero (the pretension equilibrium and the reference lengths) stays
+        that of the wrist it started with. The wrist model it was given is left unchanged."""
+        self.model = self.model.with_payload(mass)
+        self.integrator.use_model(self.model)
+
     # -- rig kinematics ---------------------------------------------------------------------------------
     def tendon_tensions(self, q=None, motor_angles=None) -> np.ndarray:
         """Tensions (N, tendons 1..5) from the tendon elasticity at (q, θ) (module docstring)."""
