@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import rclpy
+from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
@@ -57,7 +58,6 @@ class ControllerNode(Node):
         self.last_problem = ""
         self.last_result = None
         self.feedback_stamp = None  # builtin_interfaces/Time of the latest joint state
-        self.motor_state_stamp = None  # builtin_interfaces/Time of the latest tendon state fused
 
         # 1000 deep (10 s at 100 Hz): a reliable recorder that lags on a loaded machine loses no sample.
         self.command_publisher = self.create_publisher(TendonCommand, "wrist/tendon_command", 1000)
@@ -190,8 +190,7 @@ class ControllerNode(Node):
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
         if not stamp > 0.0:
             return self.refuse("tendon_states_refused", "/wrist/tendon_state: the header stamp must be set")
-        if self.loop.update_actuation(stamp, reeled_in):
-            self.motor_state_stamp = message.header.stamp
+        self.loop.update_actuation(stamp, reeled_in)
 
     def on_reference(self, message: JointTrajectory) -> None:
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
@@ -256,8 +255,9 @@ class ControllerNode(Node):
         state.header.frame_id = "wrist_base"
         if result.measured is not None and self.feedback_stamp is not None:
             state.feedback_stamp = self.feedback_stamp
-        if result.estimate is not None and result.estimate.source == "fused" and self.motor_state_stamp:
-            state.motor_state_stamp = self.motor_state_stamp
+        fused_motor_time = self.loop.fused_motor_time
+        if result.estimate is not None and fused_motor_time is not None:
+            state.motor_state_stamp = _time_msg(fused_motor_time)
         if result.desired is not None:
             desired = result.desired
             state.desired_positions = desired[0].tolist()
@@ -317,8 +317,8 @@ class ControllerNode(Node):
         message.camera_rejected = counters.camera_rejected
         if self.feedback_stamp is not None:
             message.camera_stamp = self.feedback_stamp
-        if self.motor_state_stamp is not None:
-            message.motor_state_stamp = self.motor_state_stamp
+        if self.loop.fused_motor_time is not None:
+            message.motor_state_stamp = _time_msg(self.loop.fused_motor_time)
         self.state_estimate_publisher.publish(message)
 
     def publish_diagnostics(self) -> None:
@@ -344,6 +344,12 @@ class ControllerNode(Node):
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_publisher.publish(array)
+
+
+def _time_msg(seconds: float) -> TimeMsg:
+    """builtin_interfaces/Time of a stamp that came as seconds (whole nanoseconds, rounded back)."""
+    sec, nanosec = divmod(round(seconds * 1e9), 1_000_000_000)
+    return TimeMsg(sec=sec, nanosec=nanosec)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -17,6 +17,8 @@ from .reference import SampledReference
 from .trajectories import LIMIT
 
 MODES = ("computed_torque", "pid")
+# s: a motor state stamped within this of a tick is that tick's own (stamps are whole ns of the same clock).
+STAMP_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,8 @@ class ControlLoop:
             self.estimator = JointStateEstimator(estimator_settings(parameters))
             self.proprioception = proprioception_for(model)
         self._last_command: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a_d, lengths, T)
+        self._motor_states: list[tuple[float, np.ndarray]] = []  # received, not yet fused: (stamp, Δs)
+        self.fused_motor_time: float | None = None  # stamp of the newest motor state fused
 
     def set_mode(self, mode: str) -> None:
         self.configure(mode, self.parameters)
@@ -141,6 +145,8 @@ class ControlLoop:
             self.estimator.reset()
             self.proprioception.reset()
         self._last_command = None
+        self._motor_states = []
+        self.fused_motor_time = None
 
     def set_reference(self, reference, t: float | None = None) -> None:
         """Follow ``reference`` (anything with ``sample(t)``). Given ``t``, the time it arrived, a
@@ -226,7 +232,10 @@ class ControlLoop:
             desired = self.governor.step(t, self._target(t))
         angles, rates = self.feedback[1], self.feedback[2]
         prediction = self.parameters.get("feedback_prediction", "desired")
-        estimate = self.estimator.estimate(t) if self.estimator is not None else None
+        estimate = None
+        if self.estimator is not None:
+            self._fuse_motor_states(t)
+            estimate = self.estimator.estimate(t)
         if estimate is not None and estimate.source == "fused":
             # The motors carry the estimate to within a control period of now; the filter's own rate the rest.
             angles, rates = estimate.angles, estimate.rates
@@ -262,15 +271,25 @@ class ControlLoop:
 
     def update_actuation(self, t: float, reeled_in: np.ndarray | None = None) -> bool:
         """The motors reported their state at t (the driver's): commands reach them. ``reeled_in``: the cable
-        each driven tendon's spool holds in from the zero (m, motor order), for the estimator. True if fused."""
+        each driven tendon's spool holds in from the zero (m, motor order), for the estimator: fused at the first
+        tick after its stamp. True if taken for the estimator."""
         self.actuation_time = t
         if self.estimator is None or reeled_in is None:
             return False
-        angles = self.proprioception.angles(t, reeled_in)
-        if angles is None:  # no command yet to linearise at (the motors hold the zero)
-            return False
-        self.estimator.add_motors(t, angles)
+        self._motor_states.append((t, np.asarray(reeled_in, dtype=float).copy()))
         return True
+
+    def _fuse_motor_states(self, t: float) -> None:
+        """Fuse the motor states stamped before the tick at t, in stamp order. One stamped t itself (the
+        driver's status at this very /clock) may or may not have arrived by now: leaving it to the next tick
+        makes what each tick uses the same on any machine (the simulated rig's lockstep checks it)."""
+        due = sorted((m for m in self._motor_states if m[0] < t - STAMP_TOLERANCE), key=lambda m: m[0])
+        self._motor_states = [m for m in self._motor_states if m[0] >= t - STAMP_TOLERANCE]
+        for stamp, reeled_in in due:
+            angles = self.proprioception.angles(stamp, reeled_in)
+            if angles is not None:  # None: no command yet to linearise at (the motors hold the zero)
+                self.estimator.add_motors(stamp, angles)
+                self.fused_motor_time = stamp
 
     def _actuation_outage(self, t: float) -> str:
         """Why the commands do not reach the motors ("" if they do, or if no motor state was ever seen: a
