@@ -141,3 +141,47 @@ def test_without_any_motor_state_there_is_nothing_to_hold_for(wrist):
     loop = ControlLoop(wrist, "computed_torque", {**PARAMETERS, "actuation_timeout": 0.25})
     loop.update_feedback(5.0, np.zeros(2), np.zeros(2))
     assert loop.step(5.0).mode == "computed_torque"
+
+
+ESTIMATOR = {
+    **PARAMETERS,
+    "estimator": True,
+    "estimator_camera_std": 5e-4,
+    "estimator_motor_std": 2e-4,
+    "estimator_acceleration_density": 4.0,
+    "estimator_bias_density": 1e-6,
+    "estimator_gate": 5.0,
+}
+
+
+def test_the_estimator_fuses_a_motor_state_at_the_first_tick_after_its_stamp(wrist):
+    loop = ControlLoop(wrist, "computed_torque", ESTIMATOR)
+    loop.update_feedback(0.0, np.zeros(2), np.zeros(2))
+    result = loop.step(0.01)
+    assert result.estimate.source == "camera"  # no motor state yet
+    at_target = loop.proprioception.reeled_in(result.output.lengths, result.output.tensions)
+    # The spools 2 mm of cable short on tendon 2 (radial + flexion), stamped this very tick: not yet.
+    short = at_target.copy()
+    short[1] -= 2e-3
+    loop.update_actuation(0.01, short)
+    assert loop.step(0.01).estimate.source == "camera" and loop.fused_motor_time is None
+    result = loop.step(0.02)
+    assert loop.fused_motor_time == 0.01 and result.estimate.source == "fused"
+    assert loop.estimator.counters.motor_updates == 1
+    # A spool that reeled in less than asked reads as the wrist short of where it was asked to be: the
+    # motors' picture (angle + bias) is that, the camera's angle (0) is still the best known angle.
+    motors = loop.proprioception.angles(0.01, short)
+    assert np.linalg.norm(motors - result.desired[0]) > 1e-2  # 2 mm of cable is some 2.5° of bend
+    np.testing.assert_allclose(result.estimate.angles + result.estimate.bias, motors, atol=1e-3)
+    np.testing.assert_allclose(result.estimate.angles, 0.0, atol=1e-3)
+
+
+def test_switching_the_estimator_off_gives_the_camera_s_joint_state_back(wrist):
+    loop = ControlLoop(wrist, "computed_torque", ESTIMATOR)
+    loop.configure("computed_torque", {**ESTIMATOR, "estimator": False})
+    assert loop.estimator is None
+    loop.update_feedback(0.0, np.array([0.1, 0.0]), np.zeros(2))
+    assert loop.update_actuation(0.0, np.zeros(4)) is False
+    result = loop.step(0.01)
+    assert result.estimate is None
+    np.testing.assert_allclose(result.measured[0], [0.1, 0.0])
