@@ -169,6 +169,7 @@ class RodModel:
         self.grid = grid
         self._rod_inertia = sections.rod_inertia(self.section, grid)
         inertia = LumpedInertia.of(grid, self._rod_inertia, self.bodies)
+        self._described = (self.bodies, inertia.all_nodes)  # what ``with_bodies`` adds to when it can
         self.kernel_arrays = kernels_arrays.pack(
             grid=grid,
             tendon_set=self.tendon_set,
@@ -200,11 +201,15 @@ class RodModel:
     def with_bodies(self, bodies: Sequence[RigidBody]) -> RodModel:
         """A model of the same rod carrying ``bodies`` in place of this one's (each at a node of the grid:
         a body's station, a constant wrench's, ``add_station``'s, the base or the tip). It shares every other
-        array with this model, so it costs the lumped inertia only (tens of µs); this model is unchanged."""
+        array with this model, so it costs the lumped inertia of the bodies it adds only; this one is unchanged."""
         self.ensure_built()
         bodies = tuple(bodies)
+        start, added = self._rod_inertia, bodies
+        described, lumped = self._described
+        if len(bodies) >= len(described) and all(a is b for a, b in zip(described, bodies, strict=False)):
+            start, added = lumped, bodies[len(described) :]  # the same sums, in the same order, done already
         try:
-            inertia = LumpedInertia.of(self.grid, self._rod_inertia, bodies)
+            inertia = LumpedInertia.of(self.grid, start, added)
         except KeyError as error:
             raise ValueError(f"with_bodies: {error.args[0]}") from None
         derived = copy.copy(self)

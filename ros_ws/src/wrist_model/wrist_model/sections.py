@@ -57,10 +57,11 @@ class LumpedInertia(NamedTuple):
     node_inertia: np.ndarray  # (nm, 6, 6) theirs
 
     @classmethod
-    def of(cls, grid: RodGrid, rod: np.ndarray, bodies: Iterable[RigidBody]) -> LumpedInertia:
-        """``rod`` (``rod_inertia``) plus each body's spatial inertia at its node (in the bodies' order); a
-        body off the grid's nodes raises KeyError naming its s."""
-        node_inertia = rod.copy()
+    def of(cls, grid: RodGrid, start: np.ndarray, bodies: Iterable[RigidBody]) -> LumpedInertia:
+        """``start`` (N, 6, 6: ``rod_inertia``, or a lumped inertia with bodies already in) plus each body's
+        spatial inertia at its node, in the bodies' order; a body off the grid's nodes raises KeyError naming
+        its s."""
+        node_inertia = start.copy()
         for body in bodies:
             node_inertia[grid.node_index(body.s)] += body.spatial_inertia()
         massive = np.flatnonzero(np.abs(node_inertia).sum(axis=(1, 2)) > 0.0)

@@ -136,8 +136,8 @@ class WristModel(RodModel):
     # -- the payload: a load of the calls that need it -------------------------------------------------
     def with_payload(self, mass: float) -> WristModel:
         """This wrist carrying ``mass`` kg at the hand's centre of mass instead of what it carries (0 = none);
-        itself if that is what it carries. Shares every array but the lumped inertia with this model (tens of
-        µs), which is unchanged."""
+        itself if that is what it carries. It shares every array but the lumped inertia with this model, to
+        which only the payload's is added (~0.1 ms); this model is unchanged."""
         if not (np.isfinite(mass) and mass >= 0.0):
             raise ValueError(f"payload mass must be finite and >= 0 kg, got {mass}")
         if mass == self.payload_mass:
