@@ -20,6 +20,9 @@ nodes:
     package: wrist_driver
     executable: driver_node
     params_files: [wrist_driver/config/wrist_driver.yaml]
+    # /wrist/motor_state as wrist_driver.yaml has it: a STATUS poll every 0.02 s of the node clock, each
+    # published stamped with when it was asked; not faster on the board's 115200 Bd link, which the 100 Hz
+    # commands and these polls keep 77 % busy (bench/driver.md).
     parameters: {port: $(var port), use_sim_time: $(var use_sim_time)}
   - name: aruco_tracker
     package: aruco_tracker
