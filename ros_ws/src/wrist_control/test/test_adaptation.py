@@ -11,8 +11,7 @@ from wrist_model.wrist import WristModel
 @pytest.fixture(scope="module")
 def models():
     nominal = WristModel.from_yaml()
-    loaded = WristModel.from_yaml()
-    loaded.set_payload(1.0)
+    loaded = WristModel.from_yaml().with_payload(1.0)
     return nominal, loaded
 
 

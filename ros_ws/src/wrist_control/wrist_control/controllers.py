@@ -135,8 +135,7 @@ class ComputedTorqueController:
         # Online estimate of the rig's spring rate and payload (adaptation.py); None: the nominal model.
         self.adaptation = None
         if adaptation_memory is not None:
-            loaded = type(model)(model.config)
-            loaded.set_payload(model.payload_mass + 1.0)
+            loaded = model.with_payload(model.payload_mass + 1.0)  # a derived model: ``model`` is unchanged
             self.adaptation = ModelAdaptation(model, loaded, self.angle_weight, memory=adaptation_memory)
 
     def reset(self) -> None:

@@ -84,12 +84,12 @@ def simulate(
     from wrist_model.plant import PlantParameters, WristPlant, scale_config
     from wrist_model.wrist import WristModel
 
-    # The plant's own model: mismatched, or loaded with a payload after its zero (as the simulated rig does).
-    own = scenario.mismatch or scenario.payload_mass
-    plant_model = WristModel(scale_config(model.config, scenario.mismatch or {})) if own else model
+    # The plant's own model: mismatched, and loaded with a payload after its zero (as the simulated rig does);
+    # the controller's model is never changed.
+    plant_model = WristModel(scale_config(model.config, scenario.mismatch)) if scenario.mismatch else model
     plant = WristPlant(plant_model, PlantParameters.from_wrist(plant_model))
     if scenario.payload_mass:
-        plant_model.set_payload(scenario.payload_mass)
+        plant.set_payload(scenario.payload_mass)
     mapping = driver_mapping(model)
     loop = ControlLoop(model, mode, parameters)
     if reference is not None:
