@@ -126,3 +126,6 @@ def test_in_the_sim_graph_a_motor_state_at_every_tick_holds_the_emulated_device_
     values = rig()
     assert values["motor_state_lockstep"] == "true"
     assert values["driver_timeouts"] == "0"  # every motor state came, none was given up on
+    # The controller's estimator fuses at each tick the motor state of the /clock before it (the rig checks
+    # ControllerState.motor_state_stamp at every tick; zero, with the estimator off, is not checked).
+    assert values["motor_state_races"] == "0", "see the rig's log: lockstep: the controller's tick at ..."
