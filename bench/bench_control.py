@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from wrist_control.evaluation import Scenario, simulate
 from wrist_control.settings import SPECS, default_params_path
@@ -69,10 +70,20 @@ def study(wrist, parameters: dict) -> list[dict]:
     rows = []
     print(f"\nstudy (make demo's program in process): {'law':16} {'plant':9} {'motion':10} {'profile':10} "
           f"{'RMSE °':>8} {'°/s':>7} {'settle s':>8} {'SSE °':>7}")  # fmt: skip
-    for controller, mode in CONTROLLERS.items():
+    for controller, (mode, overrides) in CONTROLLERS.items():
+        # The study's own settings (computed_torque_camera: the estimator off), as the demo sets them.
+        chosen = dict(parameters)
+        for override in overrides:
+            node, _, setting = override.partition(".")
+            if node != "wrist_controller":
+                raise ValueError(
+                    f"the study {controller} sets {override}: only the controller runs in process"
+                )
+            name, _, value = setting.partition("=")
+            chosen[name] = yaml.safe_load(value)
         for plant, scenario in plants.items():
             estimates = []
-            run = simulate(wrist, mode, parameters, np.zeros(2), Scenario(**scenario), reference=reference,
+            run = simulate(wrist, mode, chosen, np.zeros(2), Scenario(**scenario), reference=reference,
                            duration=program.end, on_step=lambda t, e, into=estimates: into.append((t, e)))  # fmt: skip
             recording = Recording()
             for k, t in enumerate(run.t):
