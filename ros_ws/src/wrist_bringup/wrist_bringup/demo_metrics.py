@@ -139,6 +139,7 @@ def health_problems(diagnostics: dict[str, dict[str, str]], exit_codes: dict[str
         ("watchdog_trips", "firmware watchdog trips"),
         ("lockstep_timeouts", "lockstep timeouts (a node did not answer)"),
         ("feedback_races", "controller ticks that missed the newest joint state"),
+        ("motor_state_races", "controller ticks that did not fuse the motor state of the clock before"),
     ):
         if int(sim.get(key, "0") or 0):
             problems.append(f"wrist_sim: {sim[key]} {what}")

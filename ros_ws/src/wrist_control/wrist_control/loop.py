@@ -218,25 +218,28 @@ class ControlLoop:
         if self.feedback is None:
             return StepResult("disabled", None, None, None, "no joint state received yet")
         age = t - self.feedback[0]
+        estimate = None
+        if self.estimator is not None:
+            self._fuse_motor_states(t)
+            estimate = self.estimator.estimate(t)
+        fused = estimate is not None and estimate.source == "fused"
+        # Where the wrist is now, as well as the loop knows: the estimate, or the camera's latest angle.
+        pose = estimate.angles if fused else self.feedback[1]
         desired = self._desired(t)
         outage = self._actuation_outage(t)
         if outage:
             # Nothing moves the wrist: the desired motion stays where it is (and starts from there on return).
             self.actuation_lost = True
-            self.governor.reset(self.feedback[1], None, t)
-            desired = (self.feedback[1].copy(), np.zeros(2), np.zeros(2))
+            self.governor.reset(pose, None, t)
+            desired = (pose.copy(), np.zeros(2), np.zeros(2))
         elif self.actuation_lost:
             # The way to the motors is back: re-plan from where the wrist is, not where the reference went.
             self.actuation_lost = False
-            self.governor.reset(self.feedback[1], None, t)
+            self.governor.reset(pose, None, t)
             desired = self.governor.step(t, self._target(t))
         angles, rates = self.feedback[1], self.feedback[2]
         prediction = self.parameters.get("feedback_prediction", "desired")
-        estimate = None
-        if self.estimator is not None:
-            self._fuse_motor_states(t)
-            estimate = self.estimator.estimate(t)
-        if estimate is not None and estimate.source == "fused":
+        if fused:
             # The motors carry the estimate to within a control period of now; the filter's own rate the rest.
             angles, rates = estimate.angles, estimate.rates
         elif prediction != "none" and age > 0.0 and desired is not None:

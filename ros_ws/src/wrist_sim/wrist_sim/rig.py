@@ -99,7 +99,7 @@ class SimulatedRig:
         self.nominal_model = WristModel.from_yaml(config.wrist_config)
         self.plant = WristPlant.from_yaml(config.wrist_config, mismatch=config.mismatch, dt=config.dt)
         if config.payload_mass:
-            self.plant.model.set_payload(config.payload_mass)  # raises naming a bad mass
+            self.plant.set_payload(config.payload_mass)  # raises naming a bad mass
         if config.command_latency < 0.0:
             raise ValueError(f"command_latency must be >= 0 s, got {config.command_latency}")
         self.steps = 0
