@@ -56,10 +56,15 @@ wrist_controller:
     # Its noise model: one image's angle noise (rad), the spools' angles' noise (rad), the spectral densities
     # of the unmodelled acceleration (rad^2/s^3) and of the drift between the spools' picture and the wrist
     # (rad^2/s), and the gate (standard deviations) beyond which a camera angle is refused and counted.
+    # The drift density was chosen through the graph and in process (make demo's program, computed torque):
+    # 1e-6 gave the nominal rig 0.021 deg / 0.178 deg/s but on the mismatched one in process the bias could
+    # not follow the model's error fast enough (1.5-1.7 deg on three motions of four, the adaptation starved
+    # of holds); 1e-5 gives 0.020 deg / 0.201 deg/s nominal and 0.09-0.15 deg mismatched (camera alone
+    # 0.031 deg / 0.220 deg/s; 0.11-0.16 deg).
     estimator_camera_std: 0.0005
     estimator_motor_std: 0.0002
     estimator_acceleration_density: 4.0
-    estimator_bias_density: 0.000001
+    estimator_bias_density: 0.00001
     estimator_gate: 5.0
     # The driver's /wrist/motor_state older than this (s) means the commands do not reach the motors (driver
     # inactive, disconnected or dead): the loop holds its integrals, reports it, and on return re-plans from the

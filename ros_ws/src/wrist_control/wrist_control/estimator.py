@@ -52,7 +52,7 @@ class EstimatorSettings:
     camera_std: float = 5e-4  # rad, σ_c: one image's angle noise (the tracker's 0.03°)
     motor_std: float = 2e-4  # rad, σ_m: microsteps and the linearisation
     acceleration_density: float = 4.0  # rad²/s³, q_a: accelerations the constant-rate model does not know
-    bias_density: float = 1e-6  # rad²/s, q_b: how fast the motors' picture drifts from the wrist's
+    bias_density: float = 1e-5  # rad²/s, q_b: how fast the motors' picture drifts from the wrist's
     gate: float = 5.0  # standard deviations: a camera angle farther from the prediction is refused
     history: float = 0.5  # s of measurements kept for a late camera angle (its latency must be within it)
 
