@@ -13,6 +13,7 @@ stopped cleanly; 1 when a node failed; 2 for a bad graph or command line.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import tempfile
 from pathlib import Path
@@ -147,6 +148,11 @@ def main(argv: list[str] | None = None) -> int:
         processes.wait(args.duration)
         print(f"graph: stopping ({processes.stop_reason})", flush=True)
         results = processes.stop()
+        # The graph is down. A second Ctrl-C (or a supervisor's repeated SIGINT) arriving while Python
+        # finalises, after it restored the default handlers, killed the runner with -2 though every node had
+        # exited 0 (tests/test_namespaces.py, twice): from here on there is nothing left to stop.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
     failed = [r for r in results if r.killed or (r.returncode not in (0, None))]
     for result in results:
         state = "killed" if result.killed else f"exit code {result.returncode}"
