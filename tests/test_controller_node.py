@@ -13,7 +13,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from wrist_interfaces.msg import ControllerState, TendonCommand
+from wrist_interfaces.msg import ControllerState, StateEstimate, TendonCommand
 
 JOINTS = ["wrist_flexion", "wrist_deviation"]
 
@@ -427,4 +427,41 @@ def test_an_infeasible_reference_is_made_a_feasible_motion_within_the_range(laun
         f"desired flexion peaked at {np.degrees(desired.max()):.2f}°"
     )
     assert np.all(np.abs(rates) <= 1.0 + 1e-9), f"desired rate peaked at {np.abs(rates).max():.3f} rad/s"
+    assert process.alive
+
+
+def test_bad_tendon_states_are_refused_and_counted_and_a_good_one_is_fused(launch_node, ros_node):
+    process = launch_node("wrist_control", "controller_node")
+    diagnostics = ros_node.collect(DiagnosticArray, "/diagnostics")
+    tendons = ros_node.publisher(JointState, "/wrist/tendon_state")
+    ros_node.wait_for_subscribers(tendons, timeout=30.0)
+    names = ["tendon_1", "tendon_2", "tendon_4", "tendon_5"]
+
+    def tendon_state(names=names, position=(0.0, 0.0, 0.0, 0.0), stamped=True):
+        message = JointState(name=list(names), position=list(position))
+        if stamped:
+            message.header.stamp = ros_node.node.get_clock().now().to_msg()
+        return message
+
+    tendons.publish(tendon_state(names=["motor_1", "motor_2", "motor_3", "motor_4"]))
+    tendons.publish(tendon_state(position=(0.0, math.nan, 0.0, 0.0)))
+    tendons.publish(tendon_state(position=(0.0, 0.0)))
+    tendons.publish(tendon_state(stamped=False))
+    diagnostics.wait_for(
+        predicate=lambda a: _diagnostic_value(a, "tendon_states_refused") == "4", timeout=20.0
+    )
+    assert process.alive
+    log = process.log()
+    assert "/wrist/tendon_state: need tendons ['tendon_1', 'tendon_2', 'tendon_4', 'tendon_5']" in log
+    assert "positions must be finite" in log and "one value per name" in log and "stamp must be set" in log
+    # A good one is taken: with the camera's joint states and a command to linearise at, the estimate fuses it.
+    feedback = ros_node.publisher(JointState, "/wrist/joint_states")
+    estimates = ros_node.collect(StateEstimate, "/wrist/state_estimate")
+
+    def fused():
+        feedback.publish(_joint_state(ros_node))
+        tendons.publish(tendon_state())
+        return [e for e in estimates.snapshot() if e.source == "fused"]
+
+    wait_until(fused, 30.0, "a fused state estimate", interval=0.05)
     assert process.alive

@@ -63,6 +63,8 @@ def test_runner_names_an_invalid_graph_file(tmp_path, capsys):
         (["--plants", "stiff"], "unknown plant(s) ['stiff']"),
         (["--profiles", "ramp"], "unknown profile(s) ['ramp']"),
         (["--real-time-factor", "-1"], "--real-time-factor must be >= 0"),
+        (["--set", "nonode.x=1"], "--set: override 'nonode.x=1': no node 'nonode'"),
+        (["--set", "wrist_controller"], "expected NODE.PARAMETER=VALUE"),
     ],
 )
 def test_demo_refuses_bad_flags(argv, message, capsys):
