@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .recent import RecentDynamics
+
 
 @dataclass(frozen=True)
 class Estimate:
@@ -63,6 +65,10 @@ class ModelAdaptation:
         if not (min(prior_std) > 0.0 and measurement_std > 0.0):
             raise ValueError("adaptation prior and measurement standard deviations must be > 0")
         self.nominal, self.loaded = nominal_model, loaded_model
+        self._nominal_dynamics, self._loaded_dynamics = (
+            RecentDynamics(nominal_model),
+            RecentDynamics(loaded_model),
+        )
         self.angle_weight = np.asarray(angle_weight, dtype=float)
         self.memory = float(memory)
         self.prior_std = tuple(float(s) for s in prior_std)
@@ -83,8 +89,8 @@ class ModelAdaptation:
         """(M̂, Ĉ + D̂, K̂, F̂, B, K₀ q, G, F₀) at (q, q̇) under the current estimate (module docstring), and M₀
         last if ``with_nominal_mass``."""
         scale, payload = self.theta
-        nominal = self.nominal.dynamics(q, qd, tensions)
-        loaded = self.loaded.dynamics(q, qd, tensions)
+        nominal = self._nominal_dynamics(q, qd, tensions)
+        loaded = self._loaded_dynamics(q, qd, tensions)
         mass = nominal.M + payload * (loaded.M - nominal.M)
         coriolis = nominal.C + payload * (loaded.C - nominal.C)
         weight = loaded.F - nominal.F  # G: generalized force of 1 kg at the hand

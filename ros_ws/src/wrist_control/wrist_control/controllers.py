@@ -38,6 +38,7 @@ import numpy as np
 
 from .adaptation import ModelAdaptation
 from .allocation import TensionAllocator
+from .recent import RecentDynamics
 from .shape import ShapeMap
 
 
@@ -84,6 +85,9 @@ class _TendonTargets:
         self.model = model
         self.actuated = np.asarray(actuated, dtype=int)
         self.shape = ShapeMap(model)
+        self.dynamics = RecentDynamics(
+            model
+        )  # at the desired state: the same for the law and its rates at rest
         self.allocator = TensionAllocator(np.full(len(actuated), minimum), np.full(len(actuated), maximum))
         # The undriven tendon (the central one) is tied off at the pretension, like the driven ones at rest.
         self.undriven_tensions = np.full(n_tendons, float(minimum))
@@ -159,14 +163,15 @@ class ComputedTorqueController:
         tensions, lengths, tau, saturated = self._targets(desired, feedback)
         if integrate and self.adaptation is not None and self._holding(desired, error, rate):
             self._adapt(desired[0], tau, dt)
-        later, earlier = (self._targets(along(desired, d), feedback)[:4] for d in (RATE_STEP, -RATE_STEP))
+        if np.any(rate_d) or np.any(desired[2]):
+            later, earlier = (self._targets(along(desired, d), feedback)[:2] for d in (RATE_STEP, -RATE_STEP))
+            tension_rates = (later[0] - earlier[0]) / (2.0 * RATE_STEP)
+            length_rates = (later[1] - earlier[1]) / (2.0 * RATE_STEP)
+        else:
+            # At rest the desired state carried ±RATE_STEP along itself is itself: the rates are zero.
+            tension_rates, length_rates = np.zeros_like(tensions), np.zeros_like(lengths)
         return ControlOutput(
-            tensions,
-            lengths,
-            tau,
-            saturated,
-            tension_rates=(later[0] - earlier[0]) / (2.0 * RATE_STEP),
-            length_rates=(later[1] - earlier[1]) / (2.0 * RATE_STEP),
+            tensions, lengths, tau, saturated, tension_rates=tension_rates, length_rates=length_rates
         )
 
     def _dynamics(self, q: np.ndarray, qd: np.ndarray):
@@ -182,7 +187,7 @@ class ComputedTorqueController:
                 q, qd, self.targets.undriven_tensions, with_nominal_mass=True
             )
             return mass, self.adaptation.theta[0] * nominal, damping, stiffness, force, tendon_map
-        d = self.targets.model.dynamics(q, qd, self.targets.undriven_tensions)
+        d = self.targets.dynamics(q, qd, self.targets.undriven_tensions)
         return d.M, d.M, d.C + d.D, d.K, d.F, d.B
 
     def _targets(self, desired: tuple, feedback: np.ndarray):
