@@ -52,7 +52,7 @@ from wrist_bringup.demo_metrics import (
 from wrist_bringup.demo_program import PROFILES, Program, build_program
 from wrist_bringup.graph import GraphError, load_graph, with_overrides
 from wrist_bringup.graph_runner import child_specs, graph_path
-from wrist_bringup.mcap_record import McapRecorder
+from wrist_bringup.mcap_record import McapRecorder, cdr_leading_stamp
 from wrist_bringup.runner import GraphProcesses
 from wrist_control.reference import SampledReference
 from wrist_control.trajectories import JOINT_NAMES
@@ -66,6 +66,10 @@ CONTROLLERS = {
     "computed_torque_camera": ("computed_torque", ["wrist_controller.estimator=false"]),
     "kinematic_pid": ("pid", []),
 }
+# The profiles a study runs when --profiles is not given. The estimator's worth is judged on issue 10's goals,
+# the smooth motions; its steps (`--controllers computed_torque_camera --profiles step`) are not the study's,
+# and leaving them out keeps `make demo` within its 10 minutes.
+STUDY_PROFILES = {"computed_torque_camera": ("trajectory",)}
 # The paper's named failure on its rig: springs softer than the controller's model, and the hand loaded.
 PLANTS = {
     "nominal": [],
@@ -95,7 +99,7 @@ class DemoProbe:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, qos_profile_sensor_data
-        from rclpy.serialization import serialize_message
+        from rclpy.serialization import deserialize_message, serialize_message
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import CameraInfo, Image, JointState
         from std_srvs.srv import SetBool
@@ -109,7 +113,8 @@ class DemoProbe:
             TendonCommand,
         )
 
-        self.serialize = serialize_message
+        self.serialize, self.deserialize = serialize_message, deserialize_message
+        self.image_type = Image
         self.mcap = McapRecorder(mcap_path)
         self.images_seen = 0
 
@@ -124,23 +129,42 @@ class DemoProbe:
         self.lock = threading.Lock()
         deep = QoSProfile(depth=5000)  # reliable; deep enough that a busy probe loses nothing
         node = self.node
-        node.create_subscription(ControllerState, "/wrist/controller_state", self._on_state, deep)
-        node.create_subscription(JointState, "/sim/ground_truth", self._on_truth, deep)
-        node.create_subscription(JointState, "/wrist/joint_states", self._on_measured, deep)
-        node.create_subscription(TendonCommand, "/wrist/tendon_command", self._on_command, deep)
-        node.create_subscription(JointState, "/sim/tendons", self._on_tendons, deep)
-        node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
-        node.create_subscription(ModelEstimate, "/wrist_controller/model_estimate", self._on_estimate, deep)
-        for topic, msg_type, qos in (
-            ("/aruco/markers", ArucoMarkers, deep),
-            ("/wrist/motor_state", JointState, deep),
-            ("/wrist/tendon_state", JointState, deep),
-            ("/wrist/state_estimate", StateEstimate, deep),
-            ("/sim/tracker/joint_states", JointState, deep),
-            ("/clock", Clock, deep),
+        # Recorded and read: the CDR bytes go into the file as they came, and are decoded once for the figures.
+        for topic, msg_type, handler, qos in (
+            ("/wrist/controller_state", ControllerState, self._on_state, deep),
+            ("/sim/ground_truth", JointState, self._on_truth, deep),
+            ("/wrist/joint_states", JointState, self._on_measured, deep),
+            ("/wrist/tendon_command", TendonCommand, self._on_command, deep),
+            ("/sim/tendons", JointState, self._on_tendons, deep),
+            ("/diagnostics", DiagnosticArray, self._on_diagnostics, 100),
+            ("/wrist_controller/model_estimate", ModelEstimate, self._on_estimate, deep),
         ):
-            node.create_subscription(msg_type, topic, lambda m, t=topic: self._record(t, m), qos)
-        node.create_subscription(Image, "/camera/image_raw", self._on_image, qos_profile_sensor_data)
+            node.create_subscription(
+                msg_type,
+                topic,
+                lambda data, t=topic, m=msg_type, h=handler: h(self._record_raw(t, m, data, decode=True)),
+                qos,
+                raw=True,
+            )
+        # Recorded only: taken as the CDR bytes the publisher sent (nothing decoded and encoded again).
+        for topic, msg_type in (
+            ("/aruco/markers", ArucoMarkers),
+            ("/wrist/motor_state", JointState),
+            ("/wrist/tendon_state", JointState),
+            ("/wrist/state_estimate", StateEstimate),
+            ("/sim/tracker/joint_states", JointState),
+            ("/clock", Clock),
+        ):
+            node.create_subscription(
+                msg_type,
+                topic,
+                lambda data, t=topic, m=msg_type: self._record_raw(t, m, data),
+                deep,
+                raw=True,
+            )
+        node.create_subscription(
+            Image, "/camera/image_raw", self._on_image, qos_profile_sensor_data, raw=True
+        )
         self.camera_info = None
         node.create_subscription(
             CameraInfo, "/camera/camera_info", self._on_camera_info, qos_profile_sensor_data
@@ -164,10 +188,18 @@ class DemoProbe:
         datatype = type(message).__module__.split(".")[0] + "/msg/" + type(message).__name__
         self.mcap.add(topic, datatype, self.serialize(message), stamp.sec * NS + stamp.nanosec)
 
-    def _on_image(self, message) -> None:
+    def _record_raw(self, topic: str, msg_type, data: bytes, decode: bool = False):
+        """Serialized ``msg_type`` bytes into the MCAP file, at the stamp they open with (their header's, or a
+        /clock's own: the first field of each recorded type is a builtin_interfaces/Time); the message
+        decoded if ``decode``."""
+        datatype = msg_type.__module__.split(".")[0] + "/msg/" + msg_type.__name__
+        self.mcap.add(topic, datatype, data, cdr_leading_stamp(data))
+        return self.deserialize(data, msg_type) if decode else None
+
+    def _on_image(self, data: bytes) -> None:
         self.images_seen += 1
         if self.images_seen % self.IMAGE_DECIMATION == 1:
-            self._record("/camera/image_raw", message)
+            self._record_raw("/camera/image_raw", self.image_type, data)
             if self.camera_info is not None:
                 self._record("/camera/camera_info", self.camera_info)
 
@@ -185,32 +217,27 @@ class DemoProbe:
         )
         with self.lock:
             self.recording.state[stamp] = row
-        self._record("/wrist/controller_state", message)
 
     def _on_truth(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         with self.lock:
             self.recording.truth[stamp] = (tuple(message.position[:2]), tuple(message.velocity[:2]))
-        self._record("/sim/ground_truth", message)
 
     def _on_measured(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         rates = tuple(message.velocity[:2]) if len(message.velocity) == 2 else (np.nan, np.nan)
         with self.lock:
             self.recording.measured[stamp] = (tuple(message.position[:2]), rates)
-        self._record("/wrist/joint_states", message)
 
     def _on_command(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         with self.lock:
             self.recording.commands[stamp] = (tuple(message.tensions), tuple(message.lengths))
-        self._record("/wrist/tendon_command", message)
 
     def _on_tendons(self, message) -> None:
         stamp = message.header.stamp.sec * NS + message.header.stamp.nanosec
         with self.lock:
             self.recording.tendons[stamp] = (tuple(message.effort), tuple(message.position))
-        self._record("/sim/tendons", message)
 
     def _on_estimate(self, message) -> None:
         if message.active:
@@ -225,7 +252,6 @@ class DemoProbe:
             )
             with self.lock:
                 self.recording.estimates[stamp] = row
-        self._record("/wrist_controller/model_estimate", message)
 
     def _on_diagnostics(self, message) -> None:
         with self.lock:
@@ -233,7 +259,6 @@ class DemoProbe:
                 self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
                 self.diagnostics[status.name]["_message"] = status.message
             self.diagnostics_received += 1
-        self._record("/diagnostics", message)
 
     def latest_truth(self) -> float:
         with self.lock:
@@ -636,7 +661,8 @@ def write_report(directory: Path, summary: dict, infos: list[dict], recordings: 
 
 def run(args) -> int:
     motions = [m.strip() for m in args.motions.split(",") if m.strip()]
-    profiles = [p.strip() for p in args.profiles.split(",") if p.strip()]
+    explicit_profiles = args.profiles is not None
+    profiles = [p.strip() for p in (args.profiles or ",".join(PROFILES)).split(",") if p.strip()]
     controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     plants = [p.strip() for p in args.plants.split(",") if p.strip()]
     for what, chosen, allowed in (("motion", motions, MOTIONS), ("profile", profiles, PROFILES),
@@ -667,7 +693,14 @@ def run(args) -> int:
     directory.mkdir(parents=True, exist_ok=True)
     args.mcap_directory = directory
     combos = [(c, p) for c in controllers for p in plants]
-    print(f"demo: {len(combos)} graph run(s) of {len(segments)} motion(s) each; node logs in {log_path}")
+    chosen = {  # controller -> its segments: every profile asked for, or the study's own when none was
+        c: segments if explicit_profiles else [s for s in segments if s[1] in STUDY_PROFILES.get(c, PROFILES)]
+        for c in controllers
+    }
+    combos = [(c, p) for c, p in combos if chosen[c]]
+    counts = sorted({len(chosen[c]) for c, _ in combos})
+    print(f"demo: {len(combos)} graph run(s) of {' or '.join(map(str, counts))} motion(s) each; "
+          f"node logs in {log_path}")  # fmt: skip
     all_runs, infos, recordings = [], [], {}
     started = time.monotonic()
     with open(log_path, "w") as log:
@@ -681,7 +714,7 @@ def run(args) -> int:
             print(f"demo: run {index} of {len(combos)}: {controller} on the {plant} plant "
                   f"(elapsed {elapsed:.0f} s{remaining})", flush=True)  # fmt: skip
             try:
-                runs, info, recording = run_graph(controller, plant, segments, args, workdir, log)
+                runs, info, recording = run_graph(controller, plant, chosen[controller], args, workdir, log)
             except (RunDegradedError, ValueError) as error:
                 print(f"demo: FAILED: {controller}/{plant}: {error} (node logs: {log_path})", file=sys.stderr)
                 return 1
@@ -723,7 +756,11 @@ def _stop_on_sigterm() -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
     parser.add_argument("--motions", default=",".join(MOTIONS), help="comma-separated motions")
-    parser.add_argument("--profiles", default="trajectory,step", help="comma-separated: trajectory, step")
+    parser.add_argument(
+        "--profiles",
+        default=None,
+        help="comma-separated: trajectory, step (default: both; computed_torque_camera the trajectories only)",
+    )
     parser.add_argument("--controllers", default=",".join(CONTROLLERS), help=", ".join(CONTROLLERS))
     parser.add_argument("--plants", default=",".join(PLANTS), help="comma-separated plants")
     parser.add_argument("--quick", action="store_true", help="flexion only, computed torque, nominal plant")

@@ -9,6 +9,7 @@ files of each package.
 from __future__ import annotations
 
 import re
+import struct
 import threading
 from pathlib import Path
 
@@ -57,6 +58,18 @@ def message_definition(datatype: str) -> str:
         parts.append(f"{SEPARATOR}\nMSG: {dependency[0]}/{dependency[1]}\n{dependency_text.rstrip(chr(10))}")
         pending += _dependencies(dependency[0], dependency_text)
     return "\n".join(parts) + "\n"
+
+
+def cdr_leading_stamp(data: bytes) -> int:
+    """The builtin_interfaces/Time (ns) a CDR-serialized message opens with: its std_msgs/Header's stamp, or
+    a rosgraph_msgs/Clock's clock. Little-endian CDR (what Fast DDS writes on x86 and ARM) is read as is; a
+    big-endian one is byte-swapped."""
+    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
+        raise ValueError(
+            f"not a CDR message with a leading time stamp ({len(data)} bytes, header {data[:4]!r})"
+        )
+    sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 class McapRecorder:
