@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wrist_model.transmission import reeled_in_cable
+
 N_JOINTS = 2
 CAMERA, MOTORS = "camera", "motors"
 # H of each measurement over the state (a, ȧ, b).
@@ -294,8 +296,8 @@ class Proprioception:
 
     def reeled_in(self, lengths: np.ndarray, tensions: np.ndarray) -> np.ndarray:
         """Δs = (l₀ − l) + c (T − T₀): the cable a spool holds in for length l at tension T (m)."""
-        return (self.zero_lengths - np.asarray(lengths, dtype=float)) + self.tendon_compliance * (
-            np.asarray(tensions, dtype=float) - self.zero_tension
+        return reeled_in_cable(
+            self.zero_lengths, lengths, self.tendon_compliance, tensions, self.zero_tension
         )
 
     def record_command(self, t: float, desired_angles: np.ndarray, lengths, tensions) -> None:

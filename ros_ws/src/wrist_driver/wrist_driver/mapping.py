@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wrist_model.transmission import reeled_in_cable
+
 TENDON_NAMES = tuple(f"tendon_{i}" for i in range(1, 6))
 MOTOR_NAMES = tuple(f"motor_{i}" for i in range(1, 5))
 
@@ -101,8 +103,8 @@ class MotorMapping:
 
     def spool_angles(self, lengths: np.ndarray, tensions: np.ndarray) -> np.ndarray:
         """θ = ((l₀ − l) + c (T − T₀)) / r for each motor's tendon (rad); inputs ordered by motor."""
-        reeled_in = (np.asarray(self.zero_lengths) - lengths) + self.tendon_compliance * (
-            tensions - self.zero_tension
+        reeled_in = reeled_in_cable(
+            self.zero_lengths, lengths, self.tendon_compliance, tensions, self.zero_tension
         )
         return reeled_in / self.spool_radius
 

@@ -8,11 +8,27 @@ the simulated rig and the controller evaluation build their ``MotorMapping`` fro
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .description import MOTOR_NAMES, TRANSMISSION_SOURCES, WristDescription  # noqa: F401 - re-exported
-from .wrist import WristModel
+
+if TYPE_CHECKING:  # the GVS code loads only where a model is built: reeled_in_cable is for the light cores
+    from .wrist import WristModel
+
+
+def reeled_in_cable(
+    zero_lengths, lengths, tendon_compliance: float, tensions, zero_tension: float
+) -> np.ndarray:
+    """Δs = (l₀ − l) + c (T − T₀): the cable (m) a spool holds in from the zero for a tendon of length l (m)
+    at tension T (N), with l₀ the tendon's length at the zero tension T₀ and c its compliance (m/N).
+
+    The driver turns it into a spool angle (Δs / r); the state estimator compares it with the spools' own.
+    """
+    return (np.asarray(zero_lengths, dtype=float) - np.asarray(lengths, dtype=float)) + tendon_compliance * (
+        np.asarray(tensions, dtype=float) - zero_tension
+    )
 
 
 def pretension_equilibrium(model: WristModel) -> np.ndarray:
@@ -62,4 +78,6 @@ def rig_transmission(model: WristModel) -> dict[str, object]:
 
 def load_rig_transmission(path: str | Path | None = None) -> dict[str, object]:
     """:func:`rig_transmission` of the wrist in ``path`` (default: the package's ``config/wrist.yaml``)."""
+    from .wrist import WristModel
+
     return rig_transmission(WristModel.from_yaml(path))
