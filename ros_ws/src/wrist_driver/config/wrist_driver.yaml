@@ -134,3 +134,11 @@ wrist_driver:
     # 10 ms asks some 300 rad/s; the controller's adaptation, updating its model, moves every length by
     # 4.6 mm in one 10 ms tick on the mismatched rig: 57 rad/s, limited and counted).
     command_speed_factor: 3.0
+    # [configure] A spool's step target moves only once its commanded angle is more than 0.5 + this many
+    # microsteps from it (0: plain rounding). Plain rounding chattered: in make demo's 3 s holds each motor's
+    # target changed 9-26 times, mostly one step back and forth as the feedback's noise moved the command across a
+    # half step, and every step rings the wrist on its elastic tendons (6-7 Hz). 0.3 about halves those
+    # changes; through the graph (computed torque, nominal) it took the smooth motions' rate RMSE 0.204 ->
+    # 0.191 deg/s (angle 0.020 -> 0.021 deg) and the steps' SSE 0.010-0.014 -> 0.007-0.013 deg; 0.6 held the
+    # holds stiller still but left more error (SSE 0.014 deg).
+    step_hysteresis: 0.3

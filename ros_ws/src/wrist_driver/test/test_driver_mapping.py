@@ -107,3 +107,37 @@ def test_reeled_in_cable_is_the_spool_angle_times_its_radius_with_direction_and_
     np.testing.assert_allclose(
         mapping.reeling_rates(np.array([3200, -3200, 0, 0])), [2 * np.pi * 0.008, 2 * np.pi * 0.008, 0, 0]
     )
+
+
+def test_step_hysteresis_zero_is_plain_rounding_and_a_band_stops_the_chatter():
+    from wrist_driver.mapping import StepHysteresis
+
+    mapping = MotorMapping()
+    per_step = 1.0 / mapping.steps_per_radian
+    plain, banded = StepHysteresis(mapping, 0.0), StepHysteresis(mapping, 0.3)
+    # A command sitting at 2.5 steps with noise of ±0.1 step on every motor.
+    noise = np.array([0.1, -0.1] * 10)
+    plain_targets, banded_targets = [], []
+    for wobble in noise:
+        angles = np.full(mapping.motor_count, (2.5 + wobble) * per_step)
+        plain_targets.append(plain.targets(angles))
+        banded_targets.append(banded.targets(angles))
+        assert plain_targets[-1] == tuple(int(s) for s in mapping.steps_for_angles(angles))
+    assert len(set(plain_targets)) == 2  # 3, 2, 3, 2, ...: a step back and forth at every command
+    assert len(set(banded_targets)) == 1  # held at the first target
+    # Beyond 0.5 + h the banded target follows, to the nearest step.
+    moved = banded.targets(np.full(mapping.motor_count, 3.9 * per_step))
+    assert moved == tuple(
+        int(s) for s in mapping.steps_for_angles(np.full(mapping.motor_count, 3.9 * per_step))
+    )
+    banded.reset()  # a new stream starts with plain rounding
+    assert banded.targets(np.full(mapping.motor_count, 3.4 * per_step)) == tuple(
+        int(s) for s in mapping.steps_for_angles(np.full(mapping.motor_count, 3.4 * per_step))
+    )
+
+
+def test_step_hysteresis_outside_its_range_is_refused():
+    from wrist_driver.mapping import StepHysteresis
+
+    with pytest.raises(ValueError, match=r"step hysteresis must be in \[0, 1\)"):
+        StepHysteresis(MotorMapping(), 1.0)

@@ -82,7 +82,7 @@ from wrist_driver.diagnostics import (
     clock_stopped,
     driver_report,
 )
-from wrist_driver.mapping import MOTOR_NAMES, MotorMapping
+from wrist_driver.mapping import MOTOR_NAMES, MotorMapping, StepHysteresis
 from wrist_driver.messages import Status
 from wrist_driver.peers import ClockWatch, CommanderWatch
 from wrist_driver.publisher_gid import PublisherAwareExecutor, gid_text, mark, taker
@@ -207,6 +207,12 @@ CONFIGURE = (
         bounds=(1.0, 100.0),
     ),
     _spec(
+        "step_hysteresis",
+        "a spool's step target moves only once its commanded angle is more than 0.5 + this many microsteps "
+        "from it (0: plain rounding)",
+        bounds=(0.0, 0.99),
+    ),
+    _spec(
         "command_watchdog",
         "no accepted command for this long (s, node clock) while active: hold the motors, release the source",
         bounds=(0.01, 60.0),
@@ -320,6 +326,7 @@ class DriverNode(LifecycleNode):
         self.rate_limiter = RateLimiter(
             self.parameters["max_speed"] * self.parameters["command_speed_factor"]
         )
+        self.step_targets: StepHysteresis | None = None  # at configure, with the mapping
         self.arbiter = SourceArbiter(self.parameters["command_watchdog"])
         self.watchdog = CommandWatchdog(self.parameters["command_watchdog"])
         self._watchdog_timer = None
@@ -416,6 +423,7 @@ class DriverNode(LifecycleNode):
         timeout = self.parameters["command_watchdog"]
         self.envelope = envelope
         self.rate_limiter = RateLimiter(mapping.max_speed * self.parameters["command_speed_factor"])
+        self.step_targets = StepHysteresis(mapping, self.parameters["step_hysteresis"])
         self.arbiter, self.watchdog = SourceArbiter(timeout), CommandWatchdog(timeout)
         # On the node clock, as the commands' stamps: a sim paused in lockstep trips nothing.
         self._watchdog_timer = self.create_timer(timeout / 4, self._check_command_watchdog)
@@ -526,11 +534,16 @@ class DriverNode(LifecycleNode):
                 f"(logged at most every {AUTOSTART_LOG_INTERVAL:.0f} s; /diagnostics has the latest reason)"
             )
 
+    def _reset_step_targets(self) -> None:
+        if self.step_targets is not None:
+            self.step_targets.reset()
+
     def _restart_supervision(self) -> None:
         """A new stream of commands: no source, no watchdog armed, no rate reference, no commander to miss."""
         self.arbiter.release()
         self.watchdog.disarm()
         self.rate_limiter.reset()
+        self._reset_step_targets()
         self.commander.forget()
 
     def _close(self) -> None:
@@ -630,9 +643,7 @@ class DriverNode(LifecycleNode):
             self._refuse("positions_unknown", f"{self.command_topic} refused: {snapshot.positions_problem}")
             return
         limit = self.rate_limiter.limit(decision.angles, stamp_ns * 1e-9)
-        targets = decision.targets
-        if limit.limited:
-            targets = tuple(int(t) for t in self.mapping.steps_for_angles(limit.angles))
+        targets = self.step_targets.targets(limit.angles)
         self.connection.submit_motion(list(targets), list(decision.velocities))
         self.commands.accepted += 1
         self.commands.fastest = max(self.commands.fastest, limit.speed)
@@ -692,6 +703,7 @@ class DriverNode(LifecycleNode):
             return
         self.arbiter.release()
         self.rate_limiter.reset()
+        self._reset_step_targets()
         snapshot = self.connection.snapshot()
         if (
             snapshot.state == ConnectionState.CONNECTED
@@ -719,6 +731,7 @@ class DriverNode(LifecycleNode):
             response.success, response.message = False, str(error)
             return response
         self.rate_limiter.reset()  # the counts changed under the last command's targets
+        self._reset_step_targets()
         response.success, response.message = True, f"zeroed at steps {list(self.mapping.zero_offset_steps)}"
         self.get_logger().info(response.message)
         return response

@@ -171,3 +171,42 @@ class MotorMapping:
     def acceleration_limit_steps(self) -> int:
         """max_acceleration as steps/s² (at least 1)."""
         return max(1, round(self.max_acceleration * self.steps_per_radian))
+
+
+class StepHysteresis:
+    """Whole-microstep targets with hysteresis: n = n₀ + σ m, where m, the step count the spool angle θ asks
+    (θ N / 2π, relative to the zero), moves to round(θ N / 2π) only once θ N / 2π is more than ½ + h steps
+    from it; within that band the previous target stands.
+
+    Plain rounding (h = 0) sends a spool one microstep back and forth whenever the commanded angle sits near
+    a half step and the feedback's noise moves it across: each of those steps is a jump the elastic tendons
+    hand to the wrist, which rings at its tendon-spring mode. A band of h steps costs at most h steps more of
+    static error (which an integral removes) and stops the chatter. The first target of a stream (after
+    :meth:`reset`) is plain rounding."""
+
+    def __init__(self, mapping: MotorMapping, hysteresis: float) -> None:
+        if not 0.0 <= hysteresis < 1.0:
+            raise ValueError(f"step hysteresis must be in [0, 1) microsteps, got {hysteresis}")
+        self.mapping = mapping
+        self.hysteresis = float(hysteresis)
+        self._counts: np.ndarray | None = None  # m of the last targets, relative to the zero, before σ
+
+    def reset(self) -> None:
+        """The next target starts a new stream (the spools were held, re-zeroed or re-connected)."""
+        self._counts = None
+
+    def targets(self, angles: np.ndarray) -> tuple[int, ...]:
+        """Step targets (microsteps) for spool angles θ (rad, per motor)."""
+        wanted = np.asarray(angles, dtype=np.float64) * self.mapping.steps_per_radian
+        nearest = np.rint(wanted).astype(np.int64)
+        if self._counts is None:
+            counts = nearest
+        else:
+            moved = np.abs(wanted - self._counts) > 0.5 + self.hysteresis
+            counts = np.where(moved, nearest, self._counts)
+        self._counts = counts
+        steps = (
+            np.asarray(self.mapping.zero_offset_steps, dtype=np.int64)
+            + np.asarray(self.mapping.directions, dtype=np.int64) * counts
+        )
+        return tuple(int(s) for s in steps)
