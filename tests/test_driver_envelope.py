@@ -60,8 +60,12 @@ def emulator():
 
 @pytest.fixture
 def driver(launch_node, ros_node, emulator):
-    # one-off commands, watched: the command watchdog (test_driver_watchdog.py) out of the way
-    return Driver(launch_node, ros_node, emulator.port, command_watchdog=30.0, **SIM_MAPPING)
+    # One-off commands, watched: the command watchdog (test_driver_watchdog.py) out of the way, and the
+    # staleness limit too: the rate-limit test stamps its commands 20 and 10 ms in the past, and on a loaded
+    # machine the driver took over the default 0.5 s to take the second (refused as stale: CI, 053fded).
+    return Driver(
+        launch_node, ros_node, emulator.port, command_watchdog=30.0, command_timeout=10.0, **SIM_MAPPING
+    )
 
 
 def send_at(driver, lengths, tensions, stamp_ns):
