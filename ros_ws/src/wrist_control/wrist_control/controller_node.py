@@ -13,7 +13,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -355,13 +355,16 @@ def _time_msg(seconds: float) -> TimeMsg:
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = None
+    # Before the node (a SIGINT while the node is built is then a stop, not a half-made executor).
+    executor = SingleThreadedExecutor()
     try:
         try:
             node = ControllerNode()
         except ValueError as error:  # a parameter or a wrist_config it cannot start with: say why, exit 1
             rclpy.logging.get_logger("wrist_controller").fatal(f"cannot start: {error}")
             raise SystemExit(1) from None
-        rclpy.spin(node)
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
@@ -372,4 +375,5 @@ def main(args: list[str] | None = None) -> None:
     finally:
         if node is not None:
             node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()

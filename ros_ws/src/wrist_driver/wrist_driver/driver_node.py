@@ -897,13 +897,15 @@ class DriverNode(LifecycleNode):
 def main(args=None) -> None:
     rclpy.init(args=args)
     node = None
+    # Before the node: a SIGINT while the node is built is then a stop, not a half-made executor whose
+    # finaliser prints a traceback (seen: "Executor.__del__ ... no attribute '_sigint_gc'").
+    executor = PublisherAwareExecutor()  # the commands' publisher gids (wrist_driver.publisher_gid)
     try:
         try:
             node = DriverNode()
         except ValueError as error:  # a wrist_config or a parameter that makes no mapping: say why, exit 1
             rclpy.logging.get_logger(NODE_NAME).fatal(f"cannot start: {error}")
             raise SystemExit(1) from None
-        executor = PublisherAwareExecutor()  # the commands' publisher gids (wrist_driver.publisher_gid)
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -918,6 +920,7 @@ def main(args=None) -> None:
         if node is not None:
             node._close()
             node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
         if rclpy.ok():
             rclpy.try_shutdown()
 

@@ -270,10 +270,11 @@ class ModelNode(Node):
 
 def main(args=None) -> None:
     rclpy.init(args=args)
-    node = executor = None
+    node = None
+    # Before the node (a SIGINT while the node is built is then a stop, not a half-made executor).
+    executor = MultiThreadedExecutor(num_threads=3)  # dynamics, statics and the rest side by side
     try:
         node = ModelNode()
-        executor = MultiThreadedExecutor(num_threads=3)  # dynamics, statics and the rest side by side
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -282,8 +283,7 @@ def main(args=None) -> None:
         rclpy.logging.get_logger(NODE_NAME).fatal(f"cannot start: {error}")
         raise SystemExit(1) from None
     finally:
-        if executor is not None:
-            executor.shutdown(timeout_sec=5.0)
+        executor.shutdown(timeout_sec=5.0)
         if node is not None:
             node.destroy_node()
         if rclpy.ok():
