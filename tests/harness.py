@@ -274,13 +274,35 @@ class Probe:
 
         wait_until(joined, timeout, f"node '{name}' in the graph")
 
+    # Services whose request can be sent again with the same outcome (a parameter set twice ends as once).
+    IDEMPOTENT = ("/get_parameters", "/set_parameters", "/describe_parameters", "/list_parameters")
+    RESEND_AFTER = 5.0  # s
+
     def call(self, srv_type: type, name: str, request: Any, timeout: float = 10.0) -> Any:
-        """Call a service, waiting for it to be offered first; return the response."""
+        """Call a service, waiting for it to be offered first; return the response.
+
+        A parameter service's request is sent again every RESEND_AFTER s until answered: with Fast DDS a
+        client can see the service ready (its request matched) before the server's reply writer has matched
+        the client, and that first reply is lost (seen once in CI: the controller logged the refusal it sent,
+        the test waited 30 s for it)."""
         client = self.node.create_client(srv_type, name)
         try:
             wait_until(lambda: client.service_is_ready(), timeout, f"service {name}")
+            deadline = time.monotonic() + timeout
             future = client.call_async(request)
-            wait_until(future.done, timeout, f"the response of {name}")
+            while not future.done():
+                if time.monotonic() >= deadline:
+                    raise AssertionError(
+                        f"timed out after {timeout:.1f} s waiting for the response of {name}"
+                    )
+                if name.endswith(self.IDEMPOTENT):
+                    resend = min(deadline, time.monotonic() + self.RESEND_AFTER)
+                    while not future.done() and time.monotonic() < resend:
+                        time.sleep(0.01)
+                    if not future.done() and time.monotonic() < deadline:
+                        future = client.call_async(request)
+                else:
+                    time.sleep(0.01)
             return future.result()
         finally:
             self.node.destroy_client(client)
