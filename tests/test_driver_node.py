@@ -516,3 +516,14 @@ def test_diagnostics_run_on_the_wall_clock_under_sim_time_without_clock(launch_n
     )
     driver.diagnostics.wait_for(count=5, timeout=10.0)  # no /clock at all: sim time stands at zero
     assert driver.status().level == DiagnosticStatus.WARN
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.0, 2.5])
+def test_a_step_hysteresis_outside_its_range_is_refused_by_its_spec(value):
+    """The driver's step_hysteresis (microsteps, [0, 0.99]): a value outside is refused with its name."""
+    from wrist_driver.driver_node import SPECS
+    from wrist_parameters.specs import check_values
+
+    reason = check_values(SPECS, {"step_hysteresis": value})
+    assert reason is not None and "step_hysteresis" in reason, reason
+    assert check_values(SPECS, {"step_hysteresis": 0.3}) is None
