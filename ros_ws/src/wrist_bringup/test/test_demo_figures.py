@@ -130,3 +130,25 @@ def test_the_report_sets_the_estimator_on_beside_off_against_the_goals():
     assert "| nominal | trajectory | on | 0.030 | 0.200 | — | 0.027/0.031/0.01 |" in lines
     assert "| nominal | trajectory | off | 0.050 | 0.200 | — | 0.027/0.031/0.01 |" in lines
     assert estimator_section([run("kinematic_pid", "flexion", 3.0)]) == []
+
+
+def test_the_rate_error_is_split_into_moving_and_holding_and_vibration_and_lag():
+    from wrist_bringup.demo_metrics import rate_error_split
+
+    t = np.arange(800) * 0.01
+    desired = np.zeros((800, 2))
+    desired[:400, 0] = 0.2  # moving for the first 4 s, then holding
+    ring = np.zeros((800, 2))
+    ring[:, 1] = 0.01 * np.sin(2 * np.pi * 6.0 * t)  # a 6 Hz ring of 0.01 rad/s on deviation
+    split = rate_error_split(t, desired, desired - ring)
+    assert split["rmse_rate_moving_deg_s"] == pytest.approx(math.degrees(0.01 / math.sqrt(2)), rel=0.02)
+    assert split["rmse_rate_holding_deg_s"] == pytest.approx(math.degrees(0.01 / math.sqrt(2)), rel=0.02)
+    assert split["rate_error_share_vibration"] > 0.99
+    assert split["rate_error_peak_hz"] == pytest.approx(6.0, abs=0.2)
+    lag = np.zeros((800, 2))
+    lag[:, 0] = 0.01 * np.sin(2 * np.pi * 0.5 * t)  # a slow error: tracking, not vibration
+    slow = rate_error_split(t, desired, desired - lag)
+    assert slow["rate_error_share_vibration"] < 0.01
+    uneven = rate_error_split(np.concatenate([t[:400], t[401:]]), desired[1:], desired[1:] - ring[1:])
+    assert uneven["rate_error_share_vibration"] is None and uneven["rate_error_peak_hz"] is None
+    assert uneven["rmse_rate_holding_deg_s"] is not None  # the RMSEs need no even spacing

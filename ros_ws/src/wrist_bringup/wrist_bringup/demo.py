@@ -43,6 +43,7 @@ import numpy as np
 from wrist_bringup.demo_figures import write_figures
 from wrist_bringup.demo_metrics import (
     NS,
+    VIBRATION_HZ,
     Recording,
     adaptation_summary,
     health_problems,
@@ -536,6 +537,34 @@ def estimator_section(runs: list[dict]) -> list[str]:
     return lines if len(lines) > header else []
 
 
+def rate_section(runs: list[dict]) -> list[str]:
+    """Where the smooth motions' rate error lies: moving or holding, vibration or tracking (means over motions)."""
+    lines = ["", "## Where the rate error lies (smooth motions)", "",
+             f"The rate error split by what the reference does (moving, or holding at rest), the share of its power "
+             f"above {VIBRATION_HZ:g} Hz (the laws' feedback is far slower: above it is vibration, not tracking lag) "
+             "and the frequency of its spectrum's peak. The wrist's tendon-spring mode, at rest: 6.0 Hz, damping "
+             "ratio 0.22 (nominal), 3.7 Hz, 0.16 (mismatch); one microstep of one spool rings it to 0.19°/s "
+             "(`python bench/bench_mode.py`).", "",
+             "| controller | plant | RMSE rate (°/s) | moving | holding | power above "
+             f"{VIBRATION_HZ:g} Hz | peak (Hz) |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    header = len(lines)
+    for controller in dict.fromkeys(r["controller"] for r in runs):
+        for plant in PLANTS:
+            members = [r for r in runs if (r["controller"], r["plant"], r["profile"])
+                       == (controller, plant, "trajectory")]  # fmt: skip
+            if not members:
+                continue
+            total, moving, holding, share, peak = (
+                _mean_of([r.get(key) for r in members])
+                for key in ("rmse_rate_deg_s", "rmse_rate_moving_deg_s", "rmse_rate_holding_deg_s",
+                            "rate_error_share_vibration", "rate_error_peak_hz")
+            )  # fmt: skip
+            shown = "—" if share is None else f"{100 * share:.0f} %"
+            lines.append(f"| {controller} | {plant} | {_fmt(total)} | {_fmt(moving)} | {_fmt(holding)} "
+                         f"| {shown} | {_fmt(peak, 1)} |")  # fmt: skip
+    return lines if len(lines) > header else []
+
+
 def write_report(directory: Path, summary: dict, infos: list[dict], recordings: dict) -> None:
     runs = summary["runs"]
     lines = [
@@ -590,6 +619,7 @@ def write_report(directory: Path, summary: dict, infos: list[dict], recordings: 
             f"| {controller} | {plant} | {profile} | {angle:.3f} | {rate:.3f} | {simulation} | {rig} |"
         )
     lines += estimator_section(runs)
+    lines += rate_section(runs)
     lines += [
         "",
         "## What differs from the paper's setup",

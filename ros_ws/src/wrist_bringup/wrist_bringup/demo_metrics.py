@@ -19,6 +19,10 @@ from wrist_control.metrics import overshoot, rmse
 NS = 1_000_000_000
 SETTLING_FRACTION = 0.02  # of the amplitude: the paper's 2 % band
 FINAL_WINDOW = 0.5  # s at the end of the hold: the steady state
+# The laws' feedback bandwidth is well under 1 Hz (K_P 10 s⁻² with K_I, the PID's 0.1): a rate error above this
+# is vibration, not tracking lag (the wrist's tendon-spring mode: 6.0 Hz nominal, 3.7 Hz on the mismatch plant;
+# bench/bench_mode.py).
+VIBRATION_HZ = 2.0
 
 
 @dataclass
@@ -47,6 +51,35 @@ def settling_after(t: np.ndarray, error: np.ndarray, band: float, since: float) 
     if outside[-1] == len(t) - 1:
         return None
     return max(0.0, float(t[outside[-1] + 1] - since))
+
+
+def rate_error_split(t: np.ndarray, desired_rate: np.ndarray, true_rate: np.ndarray) -> dict:
+    """Where the rate error e = ω_d − ω (rad/s, per joint) lies: its RMSE while the reference moves and while
+    it holds (ω_d = 0), the share of its power above VIBRATION_HZ, and the frequency (Hz) of its spectrum's peak
+    above 0.5 Hz. The spectrum is the Hann-windowed periodogram, summed over the joints, of the error sampled at
+    the controller's ticks; it needs evenly spaced ticks (None otherwise, as for a window too short)."""
+    t = np.asarray(t, dtype=float)
+    error = np.asarray(desired_rate, dtype=float) - np.asarray(true_rate, dtype=float)
+    holding = np.linalg.norm(np.asarray(desired_rate, dtype=float), axis=1) == 0.0
+    split = {
+        "rmse_rate_moving_deg_s": math.degrees(rmse(error[~holding])) if np.any(~holding) else None,
+        "rmse_rate_holding_deg_s": math.degrees(rmse(error[holding])) if np.any(holding) else None,
+        "rate_error_share_vibration": None,
+        "rate_error_peak_hz": None,
+    }
+    spacing = np.diff(t)
+    if len(t) < 64 or not np.all(np.isfinite(error)) or np.ptp(spacing) > 1e-6 * spacing[0]:
+        return split
+    period = float(np.mean(spacing))
+    windowed = (error - error.mean(axis=0)) * np.hanning(len(t))[:, None]
+    power = np.sum(np.abs(np.fft.rfft(windowed, axis=0)) ** 2, axis=1)
+    frequency = np.fft.rfftfreq(len(t), period)
+    total = float(power[1:].sum())
+    if total > 0.0:
+        split["rate_error_share_vibration"] = float(power[frequency > VIBRATION_HZ].sum()) / total
+        above = frequency > 0.5
+        split["rate_error_peak_hz"] = float(frequency[above][np.argmax(power[above])])
+    return split
 
 
 def segment_metrics(
@@ -112,6 +145,7 @@ def segment_metrics(
         "energy_j": energy,
         "tracker_rmse_deg": math.degrees(tracker_rmse) if tracker_rmse is not None else None,
         "latency_ms_median": 1000.0 * float(np.median(latencies)) if latencies else None,
+        **rate_error_split(t, desired_rate, true_rate),
         "hold_ticks": holds,
         "ticks": len(ticks),
     }
