@@ -21,7 +21,6 @@ from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
@@ -39,6 +38,7 @@ from wrist_model.description import JOINT_NAMES
 from wrist_parameters.ros import declare, package_defaults
 from wrist_sim.lockstep import NS, LockstepMonitor, LoopTiming, MotorStateLockstep, Schedule
 from wrist_sim.parameters import RULES, SPECS
+from wrist_sim.report import HARDWARE_ID, NAME, LockstepStatus, RigStatus, rig_report
 from wrist_sim.rig import PortInUseError, RigConfig, SimulatedRig
 from wrist_sim.sim_clock import SimClock
 
@@ -530,57 +530,33 @@ class SimNode(Node):
         self.tendons_publisher.publish(tendons)
 
     def publish_diagnostics(self) -> None:
+        """The rig's status (wrist_sim.report computes it) as a DiagnosticArray stamped with sim time."""
         emulator = self.rig.emulator
         angles, _ = self.rig.true_angles()
-        monitor = self.monitor
-        waiting = ""
-        if monitor.waiting_since is not None and time.monotonic() - monitor.waiting_since > 1.0:
-            waiting = f"waiting {time.monotonic() - monitor.waiting_since:.1f} s for {monitor.waiting_for}"
-        last_timeouts = [p.last_timeout for p in monitor.participants.values() if p.last_timeout]
-        if self.failure:
-            level, message = DiagnosticStatus.ERROR, self.failure
-        elif monitor.timeouts:
-            level, message = DiagnosticStatus.ERROR, last_timeouts[-1]
-        elif self.feedback_races or self.motor_states.races:
-            level = DiagnosticStatus.ERROR
-            message = (
-                f"{self.feedback_races} controller ticks did not use the newest joint state, "
-                f"{self.motor_states.races} not the motor state of the /clock before them"
-            )
-        elif waiting and self.phase == "running":
-            level, message = DiagnosticStatus.WARN, waiting
-        elif self.parameters["lockstep"] and self.phase == "running" and not self.motor_states.in_lockstep:
-            level = DiagnosticStatus.WARN
-            message = f"/wrist/motor_state not in lockstep: {self.motor_states.problem}"
-        else:
-            level, message = DiagnosticStatus.OK, waiting or self.phase
-        values = {
-            "sim_time_s": f"{self.rig.time:.3f}",
-            "phase": self.phase,
-            "lockstep": str(self.parameters["lockstep"]),
-            "real_time_factor_target": f"{self.clock_state.real_time_factor:g}",
-            "lockstep_timeout_s": f"{monitor.timeout:g}",
-            "resend_period_s": f"{monitor.resend_period:g}",
-            "port": self.rig.port,
-            "firmware_handshaken": str(emulator.handshaken),
-            "motors_enabled": str(emulator.enabled),
-            "watchdog_trips": str(emulator.watchdog_trips),
-            "targets_received": str(emulator.targets_received),
-            "status_replies": str(emulator.status_replies),
-            "motor_steps": str(np.asarray(emulator.shaft_steps).tolist()),
-            "motor_velocities_steps_s": str(np.asarray(emulator.velocities).tolist()),
-            "true_angles_deg": str(np.round(np.rad2deg(angles), 3).tolist()),
-            "feedback_races": str(self.feedback_races),
-            "motor_state_lockstep": "true" if self.motor_states.in_lockstep else self.motor_states.problem,
-            "motor_state_races": str(self.motor_states.races),
-            **monitor.report(),
-        }
+        rig = RigStatus(
+            sim_time=self.rig.time,
+            phase=self.phase,
+            lockstep=self.parameters["lockstep"],
+            real_time_factor=self.clock_state.real_time_factor,
+            port=self.rig.port,
+            failure=self.failure,
+            handshaken=emulator.handshaken,
+            motors_enabled=emulator.enabled,
+            watchdog_trips=emulator.watchdog_trips,
+            targets_received=emulator.targets_received,
+            status_replies=emulator.status_replies,
+            motor_steps=emulator.shaft_steps,
+            motor_velocities=emulator.velocities,
+            true_angles=angles,
+        )
+        lockstep = LockstepStatus.of(self.monitor, self.motor_states, self.feedback_races, time.monotonic())
+        report = rig_report(rig, lockstep)
         status = DiagnosticStatus(
-            level=level,
-            name="wrist_sim: rig",
-            hardware_id="wrist_sim",
-            message=message,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+            level=bytes([int(report.level)]),
+            name=NAME,
+            hardware_id=HARDWARE_ID,
+            message=report.message,
+            values=[KeyValue(key=key, value=value) for key, value in report.values],
         )
         array = DiagnosticArray(status=[status])
         array.header.stamp = _stamp(self.rig.time_ns)
