@@ -6,7 +6,7 @@ import threading
 
 import pytest
 
-from wrist_sim.lockstep import LockstepMonitor, LoopTiming, MotorStateLockstep, Schedule
+from wrist_sim.lockstep import LockstepMonitor, LoopTiming, MotorStateLockstep, Schedule, driver_said
 
 
 def test_latencies_must_be_whole_steps_and_the_clock_must_reach_every_tick():
@@ -141,3 +141,16 @@ def test_a_driver_that_does_not_answer_is_named_once_and_waited_for_again_once_i
     assert states.at_clock(monitor, 40 * MS, True, lambda: True) is True
     assert not states.has(10 * MS)  # the older stamps are let go
     assert monitor.participants["driver"].timeouts == 1 and len(errors) == 1
+
+
+def test_what_the_driver_says_on_its_diagnostics_is_read_and_a_bad_period_is_not_a_period():
+    said = {"command_publishers": "1", "status_clock": "node", "status_period_s": "0.01"}
+    assert driver_said(said) == (1, "node", 0.01)
+    assert driver_said({}) == (0, "", None)  # an older driver: says nothing of either
+    assert driver_said({"command_publishers": "", "status_clock": "steady", "status_period_s": "n/a"}) == (
+        0,
+        "steady",
+        None,
+    )
+    with pytest.raises(ValueError):
+        driver_said({"command_publishers": "two"})

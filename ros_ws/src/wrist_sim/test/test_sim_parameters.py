@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from wrist_parameters.specs import load_defaults
-from wrist_sim.parameters import SPECS
+from wrist_sim.parameters import SPECS, plant_mismatch
 
 PACKAGE_YAML = Path(__file__).parents[1] / "config" / "wrist_sim.yaml"
 
@@ -34,3 +34,9 @@ def test_seed_must_be_an_integer(tmp_path):
     bad.write_text(PACKAGE_YAML.read_text().replace("    seed: 0", "    seed: 1.5"))
     with pytest.raises(ValueError, match="seed must be an integer"):
         load_defaults(bad, "wrist_sim", SPECS)
+
+
+def test_only_factors_other_than_one_scale_the_plant():
+    assert plant_mismatch({"spring_rate_factor": 1.0, "hand_mass_factor": 1.0}) == {}
+    assert plant_mismatch({"spring_rate_factor": 1.3, "hand_mass_factor": 1.0}) == {"springs.rate": 1.3}
+    assert plant_mismatch({"spring_rate_factor": 1.0, "hand_mass_factor": 0.0}) == {"hand.mass": 0.0}

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 NS = 1_000_000_000
@@ -230,6 +230,19 @@ class LockstepMonitor:
             values[f"{role}_timeouts"] = str(p.timeouts)
         values["lockstep_timeouts"] = str(self.timeouts)
         return values
+
+
+def driver_said(values: Mapping[str, str]) -> tuple[int, str, float | None]:
+    """What the driver's /diagnostics ("...: stepper serial link") key/values tell the rig: the publishers of
+    commands it matched (``command_publishers``) and how it polls STATUS (``status_clock``, and
+    ``status_period_s`` in s: None when not said or not a number), for :meth:`MotorStateLockstep.driver_polls`.
+    A ``command_publishers`` that is not an integer raises ValueError."""
+    publishers = int(values.get("command_publishers", "0") or 0)
+    status_clock, period = values.get("status_clock", ""), values.get("status_period_s", "")
+    try:
+        return publishers, status_clock, float(period) if period else None
+    except ValueError:
+        return publishers, status_clock, None
 
 
 class MotorStateLockstep:

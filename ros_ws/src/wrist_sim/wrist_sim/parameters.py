@@ -3,6 +3,9 @@ config/wrist_sim.yaml)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 from wrist_parameters.specs import ParameterSpec, ordered
 
 SPECS = (
@@ -153,3 +156,14 @@ RULES = (
     ordered("resend_period", "lockstep_timeout", unit="s"),
     ordered("resend_period", "startup_timeout", unit="s"),
 )
+
+
+def plant_mismatch(parameters: Mapping[str, Any]) -> dict[str, float]:
+    """The plant's config entries the rig scales (RigConfig.mismatch) from spring_rate_factor and
+    hand_mass_factor; a factor of 1 is the nominal plant and gives no entry."""
+    mismatch = {}
+    if parameters["spring_rate_factor"] != 1.0:
+        mismatch["springs.rate"] = parameters["spring_rate_factor"]
+    if parameters["hand_mass_factor"] != 1.0:
+        mismatch["hand.mass"] = parameters["hand_mass_factor"]
+    return mismatch

@@ -36,8 +36,8 @@ from aruco_tracker.image_conversion import array_to_image
 from wrist_interfaces.msg import ArucoMarkers, ControllerState
 from wrist_model.description import JOINT_NAMES
 from wrist_parameters.ros import declare, package_defaults
-from wrist_sim.lockstep import NS, LockstepMonitor, LoopTiming, MotorStateLockstep, Schedule
-from wrist_sim.parameters import RULES, SPECS
+from wrist_sim.lockstep import NS, LockstepMonitor, LoopTiming, MotorStateLockstep, Schedule, driver_said
+from wrist_sim.parameters import RULES, SPECS, plant_mismatch
 from wrist_sim.report import HARDWARE_ID, NAME, LockstepStatus, RigStatus, rig_report
 from wrist_sim.rig import PortInUseError, RigConfig, SimulatedRig
 from wrist_sim.sim_clock import SimClock
@@ -86,11 +86,6 @@ class SimNode(Node):
             control_period=p["control_period"],
             clock_period=p["clock_period"],
         )
-        mismatch = {}
-        if p["spring_rate_factor"] != 1.0:
-            mismatch["springs.rate"] = p["spring_rate_factor"]
-        if p["hand_mass_factor"] != 1.0:
-            mismatch["hand.mass"] = p["hand_mass_factor"]
         self.rig = SimulatedRig(
             RigConfig(
                 dt=p["step"],
@@ -98,7 +93,7 @@ class SimNode(Node):
                 link_path=p["link_path"],
                 wrist_config=p["wrist_config"] or None,
                 layout_path=p["layout"] or None,
-                mismatch=mismatch,
+                mismatch=plant_mismatch(p),
                 noise_sigma=p["noise_sigma"],
                 seed=p["seed"],
                 firmware_watchdog=p["firmware_watchdog"],
@@ -301,16 +296,13 @@ class SimNode(Node):
     def on_diagnostics(self, message: DiagnosticArray) -> None:
         for status in message.status:
             if status.name.endswith(": stepper serial link"):
-                values = {kv.key: kv.value for kv in status.values}
-                self._driver_command_publishers = int(values.get("command_publishers", "0") or 0)
-                self._note_driver_polls(values.get("status_clock", ""), values.get("status_period_s", ""))
+                publishers, status_clock, period = driver_said({kv.key: kv.value for kv in status.values})
+                self._driver_command_publishers = publishers
+                self._note_driver_polls(status_clock, period)
 
-    def _note_driver_polls(self, status_clock: str, period: str) -> None:
+    def _note_driver_polls(self, status_clock: str, period: float | None) -> None:
         """How the driver says it polls STATUS decides whether the rig waits for its motor states."""
-        try:
-            said = (status_clock, float(period) if period else None)
-        except ValueError:
-            said = (status_clock, None)
+        said = (status_clock, period)
         if said == self._driver_polls:
             return
         self._driver_polls = said
