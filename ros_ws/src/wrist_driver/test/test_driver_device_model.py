@@ -15,6 +15,7 @@ from wrist_driver.messages import (
     encode_hello,
     encode_limits,
     encode_motion,
+    encode_motion_fine,
     encode_set_position,
     encode_targets,
 )
@@ -230,10 +231,10 @@ def test_a_motion_while_disabled_is_refused():
 
 def test_an_older_host_is_refused_by_version_and_the_reply_names_the_lead_and_the_boot():
     device = DeviceModel(boot_id=0x1234ABCD)
-    for older in (1, 2):
+    for older in (1, 2, 3):
         assert request(device, MsgType.HELLO, older, encode_hello(older)).body == bytes((NakReason.VERSION,))
-    hello = HelloReply.decode(request(device, MsgType.HELLO, 3, encode_hello()).body)
-    assert (hello.protocol_version, hello.motion_lead_ms, hello.boot_id) == (3, MOTION_LEAD_MS, 0x1234ABCD)
+    hello = HelloReply.decode(request(device, MsgType.HELLO, 4, encode_hello()).body)
+    assert (hello.protocol_version, hello.motion_lead_ms, hello.boot_id) == (4, MOTION_LEAD_MS, 0x1234ABCD)
 
 
 def test_a_device_model_boots_as_the_first_boot_unless_told():
@@ -275,3 +276,66 @@ def test_a_motion_with_zero_velocity_moves_exactly_as_a_fixed_target(commands, m
             moving.velocity_msps,
             moving.phase,
         )
+
+
+# -- SET_MOTION_FINE: moving targets to 1/1000 step ------------------------------------------------------
+
+
+def fine_motion(device, seq, targets, velocities):
+    return request(device, MsgType.SET_MOTION_FINE, seq, encode_motion_fine(targets, velocities))
+
+
+@pytest.mark.parametrize(
+    ("millisteps", "velocity", "target", "phase"),
+    [
+        (1250, 1000, 1, 250_000),
+        (-1750, -1000, -2, 250_000),  # floor division: -1.75 steps is -2 steps and a quarter
+        (-1, 5, -1, 999_000),
+        (1500, 0, 2, 0),  # at rest: the nearest step, halves up, no phase
+        (-1500, 0, -1, 0),
+        (-1501, 0, -2, 0),
+        (2**31 - 1, 0, 2147484, 0),
+        (-(2**31), 0, -2147484, 0),
+    ],
+)
+def test_a_fine_target_is_whole_steps_and_a_sub_step_phase(millisteps, velocity, target, phase):
+    device = ready_device()
+    assert fine_motion(device, 3, [millisteps, 0, 0, 0], [velocity, 0, 0, 0]).msg_type == MsgType.ACK
+    channel = device.channels[0]
+    assert (channel.target, channel.target_phase, channel.feed_msps) == (target, phase, velocity)
+
+
+def test_a_motor_on_a_fine_ramp_steps_where_the_trajectory_crosses_each_step():
+    """Commands every 10 ms where a 137.5 steps/s ramp from 0.3 steps is: once locked on, the motor's count is
+    the trajectory's whole steps at every millisecond (one plan ahead: a plan moves the target, then the motor
+    by the same speed); with whole-step targets (SET_MOTION, rounded) it is off by up to a step, and jumps when
+    a command's rounding moves."""
+    velocity = 137_500  # millisteps/s
+
+    def stream(fine: bool) -> list[int]:
+        device = ready_device()
+        request(device, MsgType.SET_LIMITS, 3, encode_limits([3000] * 4, [32000] * 4))
+        errors = []
+        for k in range(80):
+            exact = 300 + velocity * 10 * k // 1000  # millisteps at the command
+            if fine:
+                fine_motion(device, 4 + k, [exact, 0, 0, 0], [velocity, 0, 0, 0])
+            else:
+                motion(device, 4 + k, [(exact + 500) // 1000, 0, 0, 0], [velocity, 0, 0, 0])
+            for tick in range(1, 11):
+                device.plan_tick()
+                trajectory = (300 + velocity * (10 * k + tick + 1) // 1000) // 1000
+                errors.append(device.channels[0].position - trajectory)
+        return errors[200:]  # once locked on
+
+    assert set(stream(True)) == {0}
+    assert set(stream(False)) != {0}
+
+
+def test_out_of_range_or_short_fine_motions_are_refused_whole():
+    device = ready_device()
+    assert fine_motion(device, 3, [0] * 4, [0, 0, 0, 5_000_001]).body == bytes((NakReason.BAD_VALUE,))
+    assert request(device, MsgType.SET_MOTION_FINE, 4, encode_targets([1, 2, 3, 4])).body == bytes(
+        (NakReason.BAD_LENGTH,)
+    )
+    assert [c.target for c in device.channels] == [0, 0, 0, 0]  # nothing of either applied

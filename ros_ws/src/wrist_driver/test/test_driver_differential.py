@@ -24,6 +24,7 @@ from wrist_driver.messages import (
     encode_hello,
     encode_limits,
     encode_motion,
+    encode_motion_fine,
     encode_set_position,
     encode_targets,
 )
@@ -103,6 +104,11 @@ requests = st.one_of(
         st.lists(feedforward, min_size=4, max_size=4),
     ),
     st.builds(
+        lambda t, v: (MsgType.SET_MOTION_FINE, encode_motion_fine(t, v)),  # any int32 is a fine target
+        st.lists(st.integers(-(2**31), 2**31 - 1), min_size=4, max_size=4),
+        st.lists(feedforward, min_size=4, max_size=4),
+    ),
+    st.builds(
         lambda t, v: (MsgType.SET_MOTION, encode_motion(t, v)),  # the right size for another motor count
         st.lists(small_steps, min_size=3, max_size=3),
         st.lists(feedforward, min_size=3, max_size=3),
@@ -157,7 +163,7 @@ valid_limits = st.tuples(
 )
 streamed = st.lists(
     st.tuples(
-        st.sampled_from([MsgType.SET_MOTION] * 5 + [MsgType.SET_TARGETS]),
+        st.sampled_from([MsgType.SET_MOTION] * 3 + [MsgType.SET_MOTION_FINE] * 3 + [MsgType.SET_TARGETS]),
         st.lists(small_steps, min_size=4, max_size=4),
         st.lists(feedforward, min_size=4, max_size=4),
         st.integers(1, 80),  # ms to the next command: within the lead, and beyond it
@@ -167,12 +173,18 @@ streamed = st.lists(
 )
 
 
-def ramp_commands(velocities, steps):
-    """A streamed trajectory: each command where the last one's target has got to, give or take a step."""
+def ramp_commands(velocities, steps, fine=False):
+    """A streamed trajectory: each command where the last one's target has got to, give or take a step (or,
+    fine, to 1/1000 step: millisteps, give or take a third of a step)."""
     targets, commands = [0, 0, 0, 0], []
+    scale = 1000 if fine else 1
     for gap, jitter in steps:
-        commands.append((MsgType.SET_MOTION, list(targets), list(velocities), gap))
-        targets = [t + int(v * gap / 1_000_000) + jitter for t, v in zip(targets, velocities, strict=True)]
+        msg_type = MsgType.SET_MOTION_FINE if fine else MsgType.SET_MOTION
+        commands.append((msg_type, list(targets), list(velocities), gap))
+        targets = [
+            t + int(scale * v * gap / 1_000_000) + jitter * (333 if fine else 1)
+            for t, v in zip(targets, velocities, strict=True)
+        ]
     return commands
 
 
@@ -180,6 +192,7 @@ ramps = st.builds(
     ramp_commands,
     st.lists(st.integers(-2_000_000, 2_000_000), min_size=4, max_size=4),
     st.lists(st.tuples(st.integers(5, 15), st.integers(-1, 1)), min_size=5, max_size=40),
+    st.booleans(),
 )
 
 
@@ -197,9 +210,12 @@ def test_both_devices_follow_any_streamed_motion_identically(core, limits, comma
     for wire in setup:
         assert core.ask(f"send {tohex(wire)}") == tohex(python.send(wire))
     for seq, (msg_type, targets, velocities, gap) in enumerate(commands, start=4):
-        body = (
-            encode_motion(targets, velocities) if msg_type == MsgType.SET_MOTION else encode_targets(targets)
-        )
+        if msg_type == MsgType.SET_MOTION:
+            body = encode_motion(targets, velocities)
+        elif msg_type == MsgType.SET_MOTION_FINE:
+            body = encode_motion_fine(targets, velocities)  # millisteps
+        else:
+            body = encode_targets(targets)
         wire = encode_frame(int(msg_type), seq & 0xFF, body)
         assert core.ask(f"send {tohex(wire)}") == tohex(python.send(wire))
         assert core.ask(f"advance {gap}") == "ok"

@@ -63,7 +63,7 @@ def connection(emulator):
 
 def test_handshake_reports_the_firmware_constants(link):
     hello = link.hello()
-    assert (hello.protocol_version, hello.motor_count) == (3, 4)
+    assert (hello.protocol_version, hello.motor_count) == (4, 4)
     assert hello.microsteps_per_rev == DeviceConfig().microsteps_per_rev  # config.h's, 3200
     assert hello.motion_lead_ms == 50
 
@@ -367,8 +367,8 @@ def test_submitted_motions_reach_the_device_with_their_velocities(emulator, conn
 
 
 def test_a_firmware_of_another_protocol_version_is_refused_clearly():
-    with DeviceEmulator(config=DeviceConfig(protocol_version=2)) as old:
+    with DeviceEmulator(config=DeviceConfig(protocol_version=3)) as old:
         connection = DeviceConnection(ConnectionSettings(port=old.port), MotorMapping())
-        with pytest.raises(DeviceConnectionError, match=r"VERSION.*protocol version 3.*flash the firmware"):
+        with pytest.raises(DeviceConnectionError, match=r"VERSION.*protocol version 4.*flash the firmware"):
             connection.connect()
         connection.close()

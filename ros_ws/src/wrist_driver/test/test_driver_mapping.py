@@ -141,3 +141,20 @@ def test_step_hysteresis_outside_its_range_is_refused():
 
     with pytest.raises(ValueError, match=r"step hysteresis must be in \[0, 1\)"):
         StepHysteresis(MotorMapping(), 1.0)
+
+
+def test_fine_targets_are_the_commanded_angle_to_a_millistep_while_moving_and_banded_steps_at_rest():
+    from wrist_driver.mapping import StepHysteresis
+
+    mapping = MotorMapping(directions=[1, -1, 1, 1], zero_offset_steps=[0, 0, 100, 0])
+    per_step = 1.0 / mapping.steps_per_radian
+    targets = StepHysteresis(mapping, 0.3)
+    angles = np.array([2.3456, 2.3456, -0.75, 0.0004]) * per_step
+    # Moving (non-zero step velocity): 1/1000 step, with the winding direction and the zero.
+    moving = targets.fine_targets(angles, [1, -1, 1, 0])
+    assert moving[:3] == (2346, -2346, 100_000 - 750)
+    assert moving[3] == 0  # the spool at rest: its whole-step target (0 steps), in millisteps
+    np.testing.assert_array_equal(mapping.millisteps_for_angles(angles)[:3], moving[:3])
+    # At rest the band holds the whole-step target: 2.3456 → 2 steps; 2.7 is within 0.5 + 0.3 of it.
+    at_rest = targets.fine_targets(np.array([2.7, 2.7, -0.75, 0.0]) * per_step, [0, 0, 0, 0])
+    assert at_rest == (2000, -2000, 100_000 - 1000, 0)

@@ -6,16 +6,19 @@ from hypothesis import strategies as st
 
 from wrist_driver.framing import MAX_BODY
 from wrist_driver.messages import (
+    PROTOCOL_VERSION,
     BodyError,
     HelloReply,
     Status,
     StatusFlag,
     decode_limits,
     decode_motion,
+    decode_motion_fine,
     decode_set_position,
     decode_targets,
     encode_limits,
     encode_motion,
+    encode_motion_fine,
     encode_set_position,
     encode_targets,
 )
@@ -69,7 +72,8 @@ def test_hello_reply_round_trip(boot_id):
 def test_an_older_hello_reply_is_refused_naming_sizes_and_version(version, size):
     older = HelloReply(version, (1, 0, 0), 4, 1600, 200, 5000).encode()[:size]  # no boot id (nor lead)
     with pytest.raises(
-        BodyError, match=rf"must be 17 bytes \(protocol 3\), got {size} \(protocol version {version}\)"
+        BodyError,
+        match=rf"must be 17 bytes \(protocol {PROTOCOL_VERSION}\), got {size} \(protocol version {version}\)",
     ):
         HelloReply.decode(older)
 
@@ -90,3 +94,15 @@ def test_motion_decode_names_the_expected_size():
 def test_status_decode_names_the_expected_size():
     with pytest.raises(BodyError, match="STATUS body must be"):
         Status.decode(b"\x00" * 12)
+
+
+@given(st.lists(int32, min_size=4, max_size=4), st.lists(int32, min_size=4, max_size=4))
+def test_fine_motion_round_trip(targets, velocities):
+    body = encode_motion_fine(targets, velocities)
+    assert len(body) == 32
+    assert decode_motion_fine(body) == (targets, velocities)
+
+
+def test_a_fine_motion_body_of_the_wrong_size_is_refused_naming_it():
+    with pytest.raises(BodyError, match="SET_MOTION_FINE body must be 8 n bytes, got 12"):
+        decode_motion_fine(bytes(12))

@@ -192,7 +192,7 @@ class DeviceConnection:
         self._status: Status | None = None
         self._status_time: float | None = None
         self._enabled_wanted = False
-        self._pending_targets: tuple[list[int], list[int]] | None = None  # (steps, millisteps/s)
+        self._pending_targets: tuple[list[int], list[int]] | None = None  # (millisteps, millisteps/s)
         self._next_attempt = 0.0
         self._last_tx = 0.0
         self._last_uptime: int | None = previous_boot.uptime_ms if previous_boot else None
@@ -305,16 +305,21 @@ class DeviceConnection:
                 raise DeviceConnectionError(f"zeroed, but the device stopped answering: {error}") from error
 
     def submit_motion(self, targets: list[int], velocities_msps: list[int]) -> None:
-        """Queue step targets (steps) and their velocities (millisteps/s) for the I/O thread (SET_MOTION);
-        a newer command replaces one not yet sent."""
-        if len(velocities_msps) != len(targets):
+        """Queue whole-step targets (steps) and their velocities (millisteps/s) for the I/O thread; a newer
+        command replaces one not yet sent."""
+        self.submit_fine_motion([1000 * int(t) for t in targets], velocities_msps)
+
+    def submit_fine_motion(self, targets_millisteps: list[int], velocities_msps: list[int]) -> None:
+        """Queue targets to 1/1000 step (millisteps) and their velocities (millisteps/s) for the I/O thread
+        (SET_MOTION_FINE); a newer command replaces one not yet sent."""
+        if len(velocities_msps) != len(targets_millisteps):
             raise ValueError(
-                f"{len(targets)} targets but {len(velocities_msps)} velocities; expected one each"
+                f"{len(targets_millisteps)} targets but {len(velocities_msps)} velocities; expected one each"
             )
         with self._lock:
             if self._pending_targets is not None:
                 self.counters.targets_superseded += 1
-            self._pending_targets = (list(targets), list(velocities_msps))
+            self._pending_targets = (list(targets_millisteps), list(velocities_msps))
         self._work.set()
 
     def submit_targets(self, targets: list[int]) -> None:
@@ -619,7 +624,7 @@ class DeviceConnection:
 
     def _send_targets(self, link: DeviceLink, motion: tuple[list[int], list[int]]) -> None:
         try:
-            link.set_motion(*motion)
+            link.set_motion_fine(*motion)
             with self._lock:
                 self._last_tx = self._clock()
                 self.counters.targets_sent += 1

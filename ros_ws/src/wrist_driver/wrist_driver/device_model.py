@@ -20,12 +20,13 @@ from wrist_driver.messages import (
     StatusFlag,
     decode_limits,
     decode_motion,
+    decode_motion_fine,
     decode_set_position,
     decode_targets,
 )
 from wrist_driver.stepper import MAX_MOTION_TARGET, MOTION_LEAD_MS, StepperChannel
 
-FIRMWARE_VERSION = (1, 3, 0)
+FIRMWARE_VERSION = (1, 4, 0)
 MAX_ACCELERATION = 1_000_000
 """Largest accepted acceleration limit (steps/s²)."""
 FIRST_BOOT_ID = 1
@@ -121,6 +122,7 @@ class DeviceModel:
             MsgType.SET_TARGETS,
             MsgType.SET_POSITION,
             MsgType.SET_MOTION,
+            MsgType.SET_MOTION_FINE,
         ):
             return nak(NakReason.UNKNOWN_TYPE)
         if not self.handshaken:
@@ -176,6 +178,17 @@ class DeviceModel:
                 return nak(NakReason.DISABLED)
             for channel, target, velocity in zip(self.channels, targets, velocities, strict=True):
                 channel.set_motion(target, velocity, self.config.motion_lead_ms)
+            return ack()
+        if frame.msg_type == MsgType.SET_MOTION_FINE:
+            if len(body) != 8 * n:
+                return nak(NakReason.BAD_LENGTH)
+            targets, velocities = decode_motion_fine(body)
+            if any(abs(v) > self.config.max_step_rate * 1000 for v in velocities):
+                return nak(NakReason.BAD_VALUE)
+            if not self.enabled:
+                return nak(NakReason.DISABLED)
+            for channel, target, velocity in zip(self.channels, targets, velocities, strict=True):
+                channel.set_motion_fine(target, velocity, self.config.motion_lead_ms)
             return ack()
         # SET_POSITION
         if len(body) != 1 + 4 * n:

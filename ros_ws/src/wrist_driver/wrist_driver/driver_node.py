@@ -643,8 +643,8 @@ class DriverNode(LifecycleNode):
             self._refuse("positions_unknown", f"{self.command_topic} refused: {snapshot.positions_problem}")
             return
         limit = self.rate_limiter.limit(decision.angles, stamp_ns * 1e-9)
-        targets = self.step_targets.targets(limit.angles)
-        self.connection.submit_motion(list(targets), list(decision.velocities))
+        targets = self.step_targets.fine_targets(limit.angles, decision.velocities)
+        self.connection.submit_fine_motion(list(targets), list(decision.velocities))
         self.commands.accepted += 1
         self.commands.fastest = max(self.commands.fastest, limit.speed)
         resumed = self.watchdog.fed(now_ns * 1e-9)

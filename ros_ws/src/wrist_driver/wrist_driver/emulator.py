@@ -396,11 +396,14 @@ class DeviceEmulator:
                 self._reply(self._handle(frame))
 
     def _handle(self, frame: Frame) -> Frame:
-        """The device's answer to one frame; counts new targets (SET_TARGETS, SET_MOTION) and delays their
-        effect by target_delay."""
+        """The device's answer to one frame; counts new targets (SET_TARGETS, SET_MOTION, SET_MOTION_FINE) and
+        delays their effect by target_delay."""
         device = self._device
         new_request = device.last_request != (frame.msg_type, frame.seq)  # else a retry: the cached reply
-        new_targets = frame.msg_type in (MsgType.SET_TARGETS, MsgType.SET_MOTION) and new_request
+        new_targets = (
+            frame.msg_type in (MsgType.SET_TARGETS, MsgType.SET_MOTION, MsgType.SET_MOTION_FINE)
+            and new_request
+        )
         before = [_commanded(c) for c in device.channels]
         counted = [c.position for c in device.channels]
         reply = device.handle(frame, self._now_ms())

@@ -27,6 +27,7 @@ from wrist_driver.messages import (
     encode_hello,
     encode_limits,
     encode_motion,
+    encode_motion_fine,
     encode_set_position,
     encode_targets,
 )
@@ -187,6 +188,10 @@ class DeviceLink:
     def set_motion(self, targets: list[int], velocities_msps: list[int]) -> None:
         """Targets (steps) moving at these velocities (millisteps/s) until the device's motion lead ends."""
         self.request(MsgType.SET_MOTION, encode_motion(targets, velocities_msps))
+
+    def set_motion_fine(self, targets_millisteps: list[int], velocities_msps: list[int]) -> None:
+        """Targets to 1/1000 step (millisteps) moving at these velocities (millisteps/s): SET_MOTION_FINE."""
+        self.request(MsgType.SET_MOTION_FINE, encode_motion_fine(targets_millisteps, velocities_msps))
 
     def set_position(self, mask: int, positions: list[int]) -> None:
         self.request(MsgType.SET_POSITION, encode_set_position(mask, positions))

@@ -127,6 +127,12 @@ class MotorMapping:
             self.directions, dtype=np.int64
         ) * np.rint(np.asarray(angles) * self.steps_per_radian).astype(np.int64)
 
+    def millisteps_for_angles(self, angles: np.ndarray) -> np.ndarray:
+        """n = 1000 n₀ + σ round(1000 θ N / 2π): the targets to 1/1000 microstep (SET_MOTION_FINE's unit)."""
+        return 1000 * np.asarray(self.zero_offset_steps, dtype=np.int64) + np.asarray(
+            self.directions, dtype=np.int64
+        ) * np.rint(np.asarray(angles) * self.steps_per_radian * 1000.0).astype(np.int64)
+
     def angles_for_steps(self, steps: np.ndarray) -> np.ndarray:
         """Inverse of steps_for_angles: spool angle θ (rad) of each motor from its step count."""
         relative = np.asarray(steps, dtype=np.int64) - np.asarray(self.zero_offset_steps, dtype=np.int64)
@@ -210,3 +216,13 @@ class StepHysteresis:
             + np.asarray(self.mapping.directions, dtype=np.int64) * counts
         )
         return tuple(int(s) for s in steps)
+
+    def fine_targets(self, angles: np.ndarray, velocities_msps) -> tuple[int, ...]:
+        """Targets in millisteps (SET_MOTION_FINE) for spool angles θ (rad) moving at these step velocities:
+        a moving spool's target is its commanded angle to 1/1000 step, so the firmware's ramp and the motor's
+        steps follow the trajectory itself rather than a rounding of it that jumps at every command; a spool
+        at rest gets its whole-step target with hysteresis (:meth:`targets`, whose band follows the moves)."""
+        whole = np.asarray(self.targets(angles), dtype=np.int64) * 1000
+        fine = self.mapping.millisteps_for_angles(angles)
+        moving = np.asarray(velocities_msps, dtype=np.int64) != 0
+        return tuple(int(t) for t in np.where(moving, fine, whole))

@@ -11,9 +11,9 @@ import enum
 import struct
 from dataclasses import dataclass
 
-PROTOCOL_VERSION = 3
-"""3: boot_id in HELLO_REPLY (which boot of the firmware answers); 2: SET_MOTION (targets with a velocity)
-and motion_lead_ms in HELLO_REPLY; 1 had neither."""
+PROTOCOL_VERSION = 4
+"""4: SET_MOTION_FINE (moving targets to 1/1000 of a microstep); 3: boot_id in HELLO_REPLY (which boot of the
+firmware answers); 2: SET_MOTION (targets with a velocity) and motion_lead_ms in HELLO_REPLY; 1 had neither."""
 
 
 class MsgType(enum.IntEnum):
@@ -25,6 +25,7 @@ class MsgType(enum.IntEnum):
     SET_TARGETS = 0x06
     SET_POSITION = 0x07
     SET_MOTION = 0x08
+    SET_MOTION_FINE = 0x09
 
     ACK = 0x80
     NAK = 0x81
@@ -204,6 +205,19 @@ def decode_motion(body: bytes) -> tuple[list[int], list[int]]:
         raise BodyError(f"SET_MOTION body must be 8 n bytes, got {len(body)}")
     values = struct.unpack(f"<{len(body) // 4}i", body)
     return list(values[0::2]), list(values[1::2])
+
+
+def encode_motion_fine(targets_millisteps: list[int], velocities_msps: list[int]) -> bytes:
+    """SET_MOTION_FINE: per motor an absolute target (millisteps: 1/1000 microstep, i32) and its velocity
+    (millisteps/s, i32)."""
+    return encode_motion(targets_millisteps, velocities_msps)
+
+
+def decode_motion_fine(body: bytes) -> tuple[list[int], list[int]]:
+    """SET_MOTION_FINE body → (targets in millisteps, velocities in millisteps/s)."""
+    if len(body) % 8:
+        raise BodyError(f"SET_MOTION_FINE body must be 8 n bytes, got {len(body)}")
+    return decode_motion(body)
 
 
 def encode_set_position(mask: int, positions: list[int]) -> bytes:

@@ -80,6 +80,20 @@ class StepperChannel:
         self.target_phase = 0
         self.lead_ms = lead_ms if feed_msps else 0
 
+    def set_motion_fine(self, target_millisteps: int, feed_msps: int, lead_ms: int = MOTION_LEAD_MS) -> None:
+        """SET_MOTION_FINE: a moving target given to 1/1000 step, t = 1000 n + f (0 ≤ f < 1000): the target is
+        n steps with the sub-step phase f · 1000 (1e-6 step), so the target's ramp, and the steps of a motor
+        locked to it, fall where the host's continuous trajectory puts them rather than at a rounding of it.
+        With ``feed_msps`` 0 it is SET_TARGETS at the nearest step (halves up): a fixed target has no phase."""
+        steps, fraction = divmod(target_millisteps, 1000)  # floor division, as the firmware makes it
+        if not feed_msps:
+            self.set_motion(
+                steps + 1 if fraction >= 500 else steps, 0, lead_ms
+            )  # the nearest step, halves up
+            return
+        self.set_motion(steps, feed_msps, lead_ms)
+        self.target_phase = fraction * (PHASE_PER_STEP // 1000)
+
     def wanted_speed_msps(self) -> int:
         distance = self.target - self.position
         limit = self.max_speed * 1000

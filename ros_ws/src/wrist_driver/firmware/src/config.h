@@ -5,10 +5,11 @@
 
 namespace wrist {
 
-// 3: boot_id in HELLO_REPLY. 2: SET_MOTION (targets with a velocity) and motion_lead_ms in HELLO_REPLY.
-const uint8_t PROTOCOL_VERSION = 3;
+// 4: SET_MOTION_FINE (moving targets to 1/1000 step). 3: boot_id in HELLO_REPLY. 2: SET_MOTION (targets with
+// a velocity) and motion_lead_ms in HELLO_REPLY.
+const uint8_t PROTOCOL_VERSION = 4;
 const uint8_t FIRMWARE_MAJOR = 1;
-const uint8_t FIRMWARE_MINOR = 3;  // 1.3.0: 3200 microsteps/rev (was 1600 in 1.2.0)
+const uint8_t FIRMWARE_MINOR = 4;  // 1.4.0: SET_MOTION_FINE; 1.3.0: 3200 microsteps/rev (was 1600 in 1.2.0)
 const uint8_t FIRMWARE_PATCH = 0;
 
 const uint8_t MOTOR_COUNT = 4;

@@ -39,7 +39,7 @@ void nak(const Frame& request, NakReason reason, Frame& reply) {
   reply.body[0] = reason;
 }
 
-bool known_request(uint8_t type) { return type >= MSG_HEARTBEAT && type <= MSG_SET_MOTION; }
+bool known_request(uint8_t type) { return type >= MSG_HEARTBEAT && type <= MSG_SET_MOTION_FINE; }
 
 }  // namespace
 
@@ -136,6 +136,20 @@ void Device::dispatch(const Frame& request, uint32_t now_ms, Frame& reply) {
       }
       if (!enabled_) return nak(request, NAK_DISABLED, reply);
       for (uint8_t i = 0; i < n; ++i) channels_[i].set_motion(read_i32(body + 8 * i), read_i32(body + 8 * i + 4));
+      return ack(request, reply);
+    }
+    case MSG_SET_MOTION_FINE: {
+      // Targets in millisteps: every int32 is a target within MAX_MOTION_TARGET steps; only the feed is checked.
+      if (request.length != 8 * n) return nak(request, NAK_BAD_LENGTH, reply);
+      const int32_t max_feed = static_cast<int32_t>(MAX_STEP_RATE) * 1000;
+      for (uint8_t i = 0; i < n; ++i) {
+        int32_t feed = read_i32(body + 8 * i + 4);
+        if (feed > max_feed || feed < -max_feed) return nak(request, NAK_BAD_VALUE, reply);
+      }
+      if (!enabled_) return nak(request, NAK_DISABLED, reply);
+      for (uint8_t i = 0; i < n; ++i) {
+        channels_[i].set_motion_fine(read_i32(body + 8 * i), read_i32(body + 8 * i + 4));
+      }
       return ack(request, reply);
     }
     default: {  // MSG_SET_POSITION

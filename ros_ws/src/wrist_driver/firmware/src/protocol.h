@@ -13,6 +13,7 @@ enum MsgType : uint8_t {
   MSG_SET_TARGETS = 0x06,
   MSG_SET_POSITION = 0x07,
   MSG_SET_MOTION = 0x08,
+  MSG_SET_MOTION_FINE = 0x09,
   MSG_ACK = 0x80,
   MSG_NAK = 0x81,
   MSG_HELLO_REPLY = 0x82,

@@ -67,6 +67,23 @@ class Stepper {
     target_phase_ = 0;
     lead_ms_ = feed_msps != 0 ? MOTION_LEAD_MS : 0;
   }
+  // SET_MOTION_FINE: a moving target to 1/1000 step, t = 1000 n + f with 0 <= f < 1000 (floor division, also
+  // for negative t): the target n steps with the sub-step phase f * 1000 (1e-6 step). With feed_msps 0 it is a
+  // fixed target at the nearest step (halves up).
+  void set_motion_fine(int32_t target_millisteps, int32_t feed_msps) {
+    int32_t steps = target_millisteps / 1000;
+    int32_t fraction = target_millisteps % 1000;  // C++ truncates toward zero: make it floor division
+    if (fraction < 0) {
+      fraction += 1000;
+      --steps;
+    }
+    if (feed_msps == 0) {
+      set_motion(fraction >= 500 ? steps + 1 : steps, 0);  // the nearest step, halves up
+      return;
+    }
+    set_motion(steps, feed_msps);
+    target_phase_ = fraction * (TARGET_PHASE_PER_STEP / 1000);
+  }
   void set_position(int32_t position) {
     position_ = position;
     stop_here();

@@ -23,6 +23,7 @@ from wrist_driver.messages import (
     encode_hello,
     encode_limits,
     encode_motion,
+    encode_motion_fine,
     encode_set_position,
     encode_targets,
 )
@@ -70,6 +71,86 @@ class Writer:
     def end(self) -> None:
         self.lines.append("end")
         self.session = None
+
+
+def write_fine_motion_sessions(out: Writer, hello: bytes) -> None:
+    """SET_MOTION_FINE: targets to 1/1000 step (floor division into steps and phase, negative ones too), a
+    fixed target at the nearest step, the int32 extremes, and the refusals."""
+    out.start("fine_motion")
+    out.send(hello)
+    out.send(
+        wire(MsgType.SET_LIMITS, 2, encode_limits([2000, 2000, 5000, 1000], [20000, 20000, 200000, 8000]))
+    )
+    out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
+    # a ramp streamed every 10 ms from a fractional start, each target where the trajectory is (millisteps)
+    velocities = [300_000, -123_456, 4_999_999, 1_234]  # millisteps/s
+    starts = [250, -1_750, 999, -1]  # millisteps
+    seq = 4
+    for k in range(12):
+        targets = [start + v * 10 * k // 1000 for start, v in zip(starts, velocities, strict=True)]
+        out.send(wire(MsgType.SET_MOTION_FINE, seq, encode_motion_fine(targets, velocities)))
+        seq += 1
+        out.advance(3)
+        out.targets()
+        out.advance(7)
+        out.positions()
+    # fixed targets at the nearest step, halves up, negative ones too
+    for targets in ([1_500, -1_500, -1_501, 499], [2**31 - 1, -(2**31), 0, -500]):
+        out.send(wire(MsgType.SET_MOTION_FINE, seq, encode_motion_fine(targets, [0, 0, 0, 0])))
+        seq += 1
+        out.targets()
+    # moving targets at the int32 extremes, then back
+    extremes = encode_motion_fine([2**31 - 1, -(2**31), -999, 1], [5_000_000, -5_000_000, -1, 1])
+    out.send(wire(MsgType.SET_MOTION_FINE, seq, extremes))
+    out.advance(2)
+    out.targets()
+    out.send(wire(MsgType.SET_MOTION_FINE, seq + 1, encode_motion_fine([0, 0, 0, 0], [0, 0, 0, 0])))
+    out.advance(200)
+    out.positions()
+    out.send(wire(MsgType.GET_STATUS, seq + 2))
+    out.end()
+
+    out.start("fine_motion_refusals")
+    out.send(hello)
+    out.send(wire(MsgType.SET_MOTION_FINE, 2, encode_motion_fine([1, 2, 3, 4], [0, 0, 0, 0])))  # disabled
+    out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
+    out.send(wire(MsgType.SET_MOTION_FINE, 4, encode_targets([1, 2, 3, 4])))  # 16 bytes, not 32
+    top = 5_000_000
+    out.send(wire(MsgType.SET_MOTION_FINE, 5, encode_motion_fine([0, 0, 0, 0], [0, top + 1, 0, 0])))
+    out.send(wire(MsgType.SET_MOTION_FINE, 6, encode_motion_fine([7_000, 0, 0, 0], [0, 0, -top - 1, 0])))
+    out.targets()  # refused whole: nothing applied
+    out.send(wire(MsgType.SET_MOTION_FINE, 7, encode_motion_fine([7_000, 0, 0, 0], [top, 0, 0, 0])))
+    out.send(wire(MsgType.SET_MOTION_FINE, 7, encode_motion_fine([0, 0, 0, 0], [0, 0, 0, 0])))  # a retry
+    out.advance(5)
+    out.targets()
+    out.end()
+
+    out.start("random_fine_motion_traffic")
+    fuzz = random.Random(13)
+    out.send(hello)
+    out.send(
+        wire(MsgType.SET_LIMITS, 2, encode_limits([3000, 5000, 500, 4000], [30000, 90000, 4000, 200000]))
+    )
+    out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
+    seq = 4
+    for _ in range(160):
+        choice = fuzz.random()
+        if choice < 0.45:
+            targets = [fuzz.randrange(-3_000_000, 3_000_000) for _ in range(4)]
+            velocities = [fuzz.choice([0, fuzz.randrange(-5_000_000, 5_000_001)]) for _ in range(4)]
+            out.send(wire(MsgType.SET_MOTION_FINE, seq, encode_motion_fine(targets, velocities)))
+        elif choice < 0.55:
+            targets = [fuzz.randrange(-3000, 3000) for _ in range(4)]
+            velocities = [fuzz.randrange(-5_000_000, 5_000_001) for _ in range(4)]
+            out.send(wire(MsgType.SET_MOTION, seq, encode_motion(targets, velocities)))
+        elif choice < 0.6:
+            out.send(wire(MsgType.GET_STATUS, seq))
+        else:
+            out.advance(fuzz.randrange(1, 30))
+            out.positions()
+        seq = (seq + 1) & 0xFF
+    out.send(wire(MsgType.GET_STATUS, seq))
+    out.end()
 
 
 def write_motion_sessions(out: Writer, hello: bytes) -> None:
@@ -316,6 +397,7 @@ def main() -> None:
     out.end()
 
     write_motion_sessions(out, hello)
+    write_fine_motion_sessions(out, hello)
 
     out.start("random_traffic")
     fuzz = random.Random(7)
