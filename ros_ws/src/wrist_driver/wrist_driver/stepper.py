@@ -86,10 +86,8 @@ class StepperChannel:
         locked to it, fall where the host's continuous trajectory puts them rather than at a rounding of it.
         With ``feed_msps`` 0 it is SET_TARGETS at the nearest step (halves up): a fixed target has no phase."""
         steps, fraction = divmod(target_millisteps, 1000)  # floor division, as the firmware makes it
-        if not feed_msps:
-            self.set_motion(
-                steps + 1 if fraction >= 500 else steps, 0, lead_ms
-            )  # the nearest step, halves up
+        if not feed_msps:  # the nearest step, halves up
+            self.set_motion(steps + 1 if fraction >= 500 else steps, 0, lead_ms)
             return
         self.set_motion(steps, feed_msps, lead_ms)
         self.target_phase = fraction * (PHASE_PER_STEP // 1000)
