@@ -1,7 +1,8 @@
 """Synthetic camera views of the wrist's markers at a known pose (ROS-free; the simulated rig reuses it).
 
 Rendering: each marker (black square plus a white quiet zone) is warped by its exact plane-to-image homography
-into a supersampled ideal pinhole image, drawn far to near so that nearer markers occlude; the discs are drawn
+into a supersampled ideal pinhole image, drawn far to near so that nearer markers occlude (each at
+``MARKER_SAMPLES_PER_PIXEL`` samples a side per output pixel, composited by its coverage); the discs are drawn
 as grey polygons. The ideal image is box-filtered down (``cv2.INTER_AREA``: every output pixel is the area
 average of its supersamples, i.e. anti-aliased edges) and then remapped through the lens distortion (for every
 distorted pixel, its undistorted position; the map is computed once). Blur, lighting (gain and a linear
@@ -24,6 +25,14 @@ from aruco_tracker.layout import CameraModel, Layout, default_layout_path, load_
 #: texture resolution: pixels per marker cell, and the white quiet zone around the black square in cells
 TEXEL_PER_CELL = 12
 QUIET_ZONE_CELLS = 1.0
+#: each marker is warped at (at least) this many samples per output pixel a side, then area-averaged into
+#: the canvas with its coverage: a pixel must hold the area average of the scene over it (what a sensor
+#: pixel integrates). At 2 samples a side the warp's point samples of the texture's black-white step (one
+#: texel of bilinear ramp, 0.3-0.6 px on the 20 mm markers) put an edge up to 0.06 px off its area position
+#: with its sub-pixel phase (0.12 px peak to peak at 0.32 px a texel, the 58°-oblique hand marker's
+#: foreshortened side; 0.05 px face-on), which on pure flexion or deviation poses, whose edges run along the
+#: pixel grid, does not average out along an edge; at 8 samples a side it is below 0.005 px
+MARKER_SAMPLES_PER_PIXEL = 8
 
 
 @dataclass(frozen=True)
@@ -249,20 +258,32 @@ class MarkerRenderer:
         high = np.minimum(np.ceil(corners.max(axis=0)).astype(int) + 2, [canvas.shape[1], canvas.shape[0]])
         if np.any(high <= low):
             return
-        homography = cv2.getPerspectiveTransform(source, (corners - low).astype(np.float32))
         region = canvas[low[1] : high[1], low[0] : high[0]]
-        reflectance = np.full(region.shape, -1.0, np.float32)
+        # warped `fine` times finer than the canvas (canvas pixel centre i at fine * i + (fine - 1) / 2), then
+        # each canvas pixel gets the area average of its fine samples: I = (1 - α) I_behind + α I_marker, α the
+        # marker's coverage of the pixel (MARKER_SAMPLES_PER_PIXEL)
+        fine = max(1, -(-MARKER_SAMPLES_PER_PIXEL // int(self.options.supersample)))  # ceil
+        target = (corners - low) * fine + (fine - 1) / 2.0
+        homography = cv2.getPerspectiveTransform(source, target.astype(np.float32))
+        size = (region.shape[1] * fine, region.shape[0] * fine)
+        reflectance = np.full((size[1], size[0]), -1.0, np.float32)
         cv2.warpPerspective(
             texture,
             homography,
-            (region.shape[1], region.shape[0]),
+            size,
             dst=reflectance,
             flags=cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_TRANSPARENT,
         )
-        inside = reflectance >= 0.0
+        inside = (reflectance >= 0.0).astype(np.float32)
         options = self.options
-        region[inside] = options.black + (options.white - options.black) * reflectance[inside]
+        grey = inside * (options.black + (options.white - options.black) * reflectance)
+        if fine > 1:
+            area = (region.shape[1], region.shape[0])
+            inside = cv2.resize(inside, area, interpolation=cv2.INTER_AREA)
+            grey = cv2.resize(grey, area, interpolation=cv2.INTER_AREA)
+        region *= 1.0 - inside
+        region += grey
 
     def _draw_disc(self, canvas: np.ndarray, T_camera_disc: np.ndarray) -> None:
         angles = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from aruco_tracker.detection import DetectorSettings, MarkerDetector
 from aruco_tracker.kinematics import tip_pose
-from aruco_tracker.renderer import MarkerRenderer
+from aruco_tracker.renderer import MarkerRenderer, RenderOptions
 
 
 def test_render_gives_a_mono8_image_of_the_camera_size(renderer):
@@ -57,3 +59,30 @@ def test_render_pose_of_the_kinematics_tip_matches_render_by_angles(renderer):
 def test_from_yaml_builds_the_default_layout_with_options():
     built = MarkerRenderer.from_yaml(noise_sigma=0.0, encoding="bgr8")
     assert built.render(0.0, 0.0).shape == (built.height, built.width, 3)
+
+
+def test_an_edge_keeps_its_area_position_whatever_its_sub_pixel_phase(layout):
+    """A sensor pixel integrates the scene over its area, so an edge's position from its row's grey levels,
+    x = x_b + 1/2 − Σ (white − I) / (white − black) over pixels x_a..x_b from the quiet zone into the black
+    border, is the true one at any sub-pixel phase. The face-on centre marker at 0.52 m (0.32 px a texel,
+    the 58°-oblique marker's foreshortened side at 0.28 m), the camera moved by tenths of a pixel: the old
+    2x2 point sampling of the warp put that edge up to 0.064 px off (0.12 px peak to peak)."""
+    camera = replace(layout.camera, D=np.zeros(5))
+    options = RenderOptions(noise_sigma=0.0, blur_sigma=0.0, gradient=0.0, draw_discs=False)
+    _, marker = layout.markers[10]
+    white, black = options.white, options.black
+    errors = []
+    for phase in np.arange(10) / 10.0:
+        T_base_camera = layout.T_base_camera.copy()
+        T_base_camera[:3, 3] = [phase / 600.0 * 0.52, 0.0, 0.115 + 0.52]  # f = 600 px; id 10 at z = 0.115 m
+        renderer = MarkerRenderer(layout, camera, T_base_camera, options)
+        image = renderer.render(0.0, 0.0).astype(np.float64)
+        T_cam_body = renderer.body_poses(0.0, 0.0)["hand"]
+        corners = renderer.project(marker.corners_in_body @ T_cam_body[:3, :3].T + T_cam_body[:3, 3])
+        left = 0.5 * (corners[0, 0] + corners[3, 0])  # the black square's left edge (px, vertical)
+        top, cell = corners[:, 1].min(), np.ptp(corners[:, 1]) / 6.0
+        rows = np.arange(int(np.ceil(top + 0.25 * cell)), int(np.floor(top + 0.75 * cell)) + 1)  # top border
+        first, last = int(np.floor(left - 0.6 * cell)), int(np.floor(left + 0.6 * cell))
+        dark = ((white - image[rows, first : last + 1]) / (white - black)).sum(axis=1).mean()
+        errors.append(last + 0.5 - dark - left)
+    assert np.max(np.abs(errors)) < 0.02, np.round(errors, 3)
