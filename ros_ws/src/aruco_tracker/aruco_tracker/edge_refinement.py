@@ -7,7 +7,8 @@ bilinear samples over ±h, h below one marker cell so only the black border and 
 is cut at the mid level between its two ends, which locates the edge to a fraction of a pixel, and the edge's
 position is then taken from the profile's area over ±AREA_WINDOW·h around that crossing: normalised to 0 at
 the dark end and 1 at the bright one, a step at u in a window [c − w, c + w] has the area c + w − u, whatever
-a symmetric blur (its tails cut by the window cancel on the two sides). The mid-level crossing alone moves with
+a symmetric blur (its tails cut by the window cancel on the two sides when the window is centred on the edge,
+hence the area is taken again around its own estimate: ``AREA_STEPS``). The mid-level crossing alone moves with
 the edge's sub-pixel phase (a sharp edge is under-sampled and its bilinear interpolation is no erf): up to
 ~0.15 px on an edge near a pixel row or column, where the samples along it all have the same phase, which
 tilted a lone 40 px hand marker by up to ±0.6° (with or without noise); the area is what the pixels conserve,
@@ -34,6 +35,14 @@ import numpy as np
 
 EDGE_SPAN = (0.15, 0.85)  # part of each edge used (the ends are spoilt by the corner)
 AREA_WINDOW = 0.5  # half width of the area window around the mid-level crossing, in units of h
+#: area estimates per profile, each around the last (the first around the mid-level crossing): see
+#: ``_area_edge``. With one, part of the crossing's phase error stayed in (blur σ 0.5 px: the hand's centre
+#: marker at 58°, fitted from its true corners, had its foreshortened edges turned by 0.032-0.039 px at the
+#: corners, 0.019-0.025 px with three); on pure flexion and deviation poses at 20-55° of bend, noise-free, the
+#: hand's angle error went 0.037 -> 0.027° RMS (worst 0.083 -> 0.059°, at ±55° where the hand is seen
+#: through one marker), the per-frame scatter at noise σ 2 unchanged. A wider window (0.7 h) took the bias
+#: a little further down (0.022° RMS) but the scatter up by ~20 %.
+AREA_STEPS = 3
 
 #: a marker is taken for damaged (partly hidden: a plate, a finger, the other body) when its edge fit shows it:
 #: - an edge's crossings scatter about their line by more than DAMAGE_LINE_RMS px (RMS);
@@ -201,20 +210,12 @@ def _refine_pass(
         dark = np.minimum(dark, 0.5 * (levels[0] + levels[1]))
         bright = np.maximum(bright, 0.5 * (levels[2] + levels[3]))
     span = np.maximum(bright - dark, 1e-9)
-    # the area of the normalised profile over ±AREA_WINDOW (at most: it stays inside the profile) around that
-    # crossing, exactly for the profile's linear interpolation: phase-free
-    window = np.minimum(1.0 - np.abs(crossing_unit), AREA_WINDOW)
+    # the edge from the area of the normalised profile over ±AREA_WINDOW (at most: it stays inside the
+    # profile) around that crossing, exactly for the profile's linear interpolation: phase-free; then again
+    # around that estimate (AREA_STEPS)
     cumulative = (profiles @ _CUMULATIVE).ravel()
-    centre, half = (crossing_unit + 1.0) / _UNIT_STEP, window / _UNIT_STEP  # in samples
-    # the integral from the first sample to either end of the window (both at once, (2, M), grey levels)
-    ends = np.minimum(np.maximum(np.stack([centre - half, centre + half]), 0.0), _OFFSETS - 1.0)
-    low = np.minimum(ends.astype(np.intp), _OFFSETS - 2)
-    t = ends - low
-    at = row_start + low
-    value = flat[at]
-    integrals = cumulative[at] + t * (value + 0.5 * t * (flat[at + 1] - value))
-    area = (integrals[1] - integrals[0] - 2.0 * half * dark) / span * _UNIT_STEP
-    crossing_unit = np.where(window > 2.0 * _UNIT_STEP, crossing_unit + window - area, crossing_unit)
+    for _ in range(AREA_STEPS):
+        crossing_unit = _area_edge(flat, cumulative, row_start, crossing_unit, dark, span)
     # px along the outward normal, (N, 4, P); profiles without contrast are no edge
     crossing = (orientation * crossing_unit).reshape(markers, 4, _POINTS) * half_width[:, None, None]
     valid = contrast > 10.0  # grey levels
@@ -280,6 +281,40 @@ def _refine_pass(
     )
     weakest = contrast.reshape(markers, -1).min(axis=1) / np.maximum(marker_contrast, 1e-9)
     return np.where(usable[..., None], intersection, corners), damaged, edge_widths, weakest
+
+
+def _area_edge(
+    flat: np.ndarray,
+    cumulative: np.ndarray,
+    row_start: np.ndarray,
+    centre_unit: np.ndarray,
+    dark: np.ndarray,
+    span: np.ndarray,
+) -> np.ndarray:
+    """The edge position (units of h, (M,)) of each profile from its area over the window [c − w, c + w]
+    around ``centre_unit`` c, w = min(AREA_WINDOW, 1 − |c|): with the profile normalised to
+    q = (p − dark) / span, a step at u blurred by a symmetric kernel k gives
+
+        A(c) = ∫ q dx over [c − w, c + w] = w + (c − u) + ∫ over [c − w − u, c + w − u] of (k * step − step),
+
+    and u ≈ c + w − A. The last integral, the kernel's tails cut by the window (k * step − step is odd), is zero
+    only when c = u: it leaves a fraction ≈ 2·Q(w/σ) of the offset c − u in the estimate (Q the Gaussian
+    tail, σ the blur), 10 % at w = 1.6σ, which is why the estimate is taken again around the last one
+    (``AREA_STEPS``). ``flat``: the profiles (M, S) raveled; ``cumulative``: their running integrals
+    (``_CUMULATIVE``) raveled; ``row_start``: each profile's first index in them; ``dark``, ``span``: grey
+    levels (M,). Profiles whose window is two samples or less (c outside the profile or at its end: no edge
+    in it) keep ``centre_unit``."""
+    window = np.minimum(1.0 - np.abs(centre_unit), AREA_WINDOW)
+    centre, half = (centre_unit + 1.0) / _UNIT_STEP, window / _UNIT_STEP  # in samples
+    # the integral from the first sample to either end of the window (both at once, (2, M), grey levels)
+    ends = np.minimum(np.maximum(np.stack([centre - half, centre + half]), 0.0), _OFFSETS - 1.0)
+    low = np.minimum(ends.astype(np.intp), _OFFSETS - 2)
+    t = ends - low
+    at = row_start + low
+    value = flat[at]
+    integrals = cumulative[at] + t * (value + 0.5 * t * (flat[at + 1] - value))
+    area = (integrals[1] - integrals[0] - 2.0 * half * dark) / span * _UNIT_STEP
+    return np.where(window > 2.0 * _UNIT_STEP, centre_unit + window - area, centre_unit)
 
 
 def _edge_widths(
