@@ -31,8 +31,11 @@ QUIET_ZONE_CELLS = 1.0
 #: texel of bilinear ramp, 0.3-0.6 px on the 20 mm markers) put an edge up to 0.06 px off its area position
 #: with its sub-pixel phase (0.12 px peak to peak at 0.32 px a texel, the 58°-oblique hand marker's
 #: foreshortened side; 0.05 px face-on), which on pure flexion or deviation poses, whose edges run along the
-#: pixel grid, does not average out along an edge; at 8 samples a side it is below 0.005 px
-MARKER_SAMPLES_PER_PIXEL = 8
+#: pixel grid, does not average out along an edge; at 8 samples a side it is below 0.005 px. 4, not 8: the
+#: tracked hand's static error on eight pure flexion/deviation poses at 30-50°, noise-free, is 0.073° worst /
+#: 0.030° RMS at 2, 0.054 / 0.018° at 4, 0.024 / 0.008° at 8, but a frame costs 5.3, 6.4 and 10.6 ms to
+#: render, and at 8 the simulated graph ran at 0.63 of real time instead of 0.75 (make demo past 10 minutes)
+MARKER_SAMPLES_PER_PIXEL = 4
 
 
 @dataclass(frozen=True)
