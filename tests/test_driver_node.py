@@ -36,7 +36,7 @@ REACHES = {
 TENDONS = ["tendon_1", "tendon_2", "tendon_3", "tendon_4", "tendon_5"]
 # The mapping these tests' arithmetic uses (6 mm spool, zero lengths 0.1 m at 2 N, inextensible), given as
 # overrides: the driver's own defaults come from wrist_model's wrist.yaml (tests/test_description_agreement.py
-# checks those). Its microsteps/rev is the description's, which the firmware's (DeviceConfig, config.h: 3200)
+# checks those). Its microsteps/rev is the description's, which the firmware's (DeviceConfig, config.h: 6400)
 # must equal or the handshake fails.
 TEST_MAPPING = {"spool_radius": 0.006, "zero_lengths": [0.1] * 4, "tendon_compliance": 0.0}
 MICROSTEPS_PER_REV = DeviceConfig().microsteps_per_rev

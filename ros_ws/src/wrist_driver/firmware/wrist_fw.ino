@@ -2,8 +2,8 @@
 //
 // The protocol logic, watchdog and step planning live in src/ (portable C++, also built for the host and
 // tested there against the Python driver with shared vectors). This file is only the AVR I/O:
-//   Timer1 interrupt at TICK_HZ (10 kHz): ends the previous step pulses, asks the channels for this tick's
-//     steps, sets DIR (held >= 5 us before the step edge, as the DM542 wants) and raises STEP.
+//   Timer1 interrupt at TICK_HZ (10 kHz): asks the channels for this tick's steps, sets DIR (held >= 5 us
+//     before the step edge, as the DM542 wants) and pulses STEP for 3 us (the DM542 wants >= 2.5 us).
 //   loop(): serial bytes -> frames -> replies; one speed plan per elapsed millisecond; the protocol
 //     watchdog (motors off WATCHDOG_MS after the last valid frame); the enable outputs; the AVR watchdog.
 // Pins (one port each, so a whole tick is a single register write):
@@ -37,7 +37,6 @@ static const uint8_t ENABLE_BITS = 0xF0;
 static uint32_t* const BOOT_COUNTER = reinterpret_cast<uint32_t*>(0);  // EEPROM address 0..3
 
 ISR(TIMER1_COMPA_vect) {
-  PORTA &= static_cast<uint8_t>(~STEP_BITS);  // the pulses raised last tick were 100 us wide
   uint8_t steps = device.tick();
   if (steps) {
     uint8_t stepping = steps & STEP_BITS;
@@ -46,9 +45,13 @@ ISR(TIMER1_COMPA_vect) {
     uint8_t wanted = static_cast<uint8_t>((port & ~dir_mask) | (steps & dir_mask));
     if (wanted != port) {
       PORTA = wanted;
-      _delay_us(5);  // DM542 direction set-up time before the step edge
+      _delay_us(6);  // DM542 direction set-up time before the step edge: >= 5 us, with a margin
     }
+    // The whole pulse within this tick (the DM542 wants >= 2.5 us high and low): STEP is low for the rest
+    // of the 100 us tick, so a motor may step every tick (MAX_STEP_RATE = TICK_HZ).
     PORTA = static_cast<uint8_t>(wanted | stepping);
+    _delay_us(3);
+    PORTA = wanted;
   }
   if (++ticks_in_plan >= wrist::TICKS_PER_PLAN) {
     ticks_in_plan = 0;

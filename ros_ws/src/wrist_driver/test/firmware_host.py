@@ -95,7 +95,9 @@ def build_avr_simulation() -> tuple[Path, str]:
 
 
 class AvrRun:
-    """What the simulated Mega sent back (time in µs, frame bytes) and its step-interrupt statistics."""
+    """What the simulated Mega sent back (time in µs, frame bytes), its step-interrupt statistics and the STEP
+    pulses seen on PORTA (counts signed by DIR; the shortest high, low and DIR set-up times in cycles, -1
+    when never observed)."""
 
     def __init__(self, output: str) -> None:
         self.frames: list[tuple[int, bytes]] = []
@@ -108,6 +110,11 @@ class AvrRun:
                 self.isr_max_cycles = int(fields[2])
                 self.isr_mean_cycles = float(fields[3])
                 self.isr_busy = float(fields[4])
+            elif fields[0] == "pins":
+                self.pulse_counts = [int(field) for field in fields[1:5]]
+                self.min_high_cycles = int(fields[5])
+                self.min_low_cycles = int(fields[6])
+                self.min_dir_setup_cycles = int(fields[7])
             elif fields[0] == "end":
                 self.end_ms = int(fields[1])
 
@@ -116,7 +123,7 @@ def run_avr(script: list[tuple[float, bytes]], linger_ms: int, workdir: Path) ->
     """Runs the real firmware in simavr with bytes fed to USART0 at the given times (ms) at 115200 Bd."""
     elf, address = build_avr_simulation()
     script_path = workdir / "avr_script.txt"
-    script_path.write_text("".join(f"{at} {data.hex()}\n" for at, data in script))
+    script_path.write_text("".join(f"{at} {data.hex()}\n" for at, data in sorted(script, key=lambda s: s[0])))
     result = subprocess.run(
         [str(SIM_BINARY), str(elf), address, str(script_path), str(linger_ms)],
         capture_output=True,

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import itertools
 import sys
 from pathlib import Path
+
+import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(Path(__file__).parent / "vectors"))
 
-from firmware_host import run_avr
+from firmware_host import AvrRun, run_avr
 from vector_format import VECTORS, unhex
 
 from wrist_driver.device_model import FIRST_BOOT_ID, DeviceConfig
@@ -24,7 +27,13 @@ from wrist_driver.messages import (
     encode_targets,
 )
 
+CYCLES_PER_US = 16  # the Mega's 16 MHz
 TICK_CYCLES = 16_000_000 // 10_000  # cycles between two step interrupts
+FULL_SPEED = DeviceConfig().max_step_rate  # steps/s: one step per tick
+# The DM542's step input (its datasheet), in cycles: STEP high and low >= 2.5 us, DIR set >= 5 us before the
+# STEP rising edge.
+MIN_STEP_HIGH_CYCLES = MIN_STEP_LOW_CYCLES = int(2.5 * CYCLES_PER_US)
+MIN_DIR_SETUP_CYCLES = 5 * CYCLES_PER_US
 
 
 def session_exchanges(name: str) -> list[tuple[bytes, bytes]]:
@@ -71,10 +80,10 @@ def test_avr_build_reports_its_constants_in_the_handshake(tmp_path):
     assert hello.boot_id == FIRST_BOOT_ID
 
 
-def full_speed_script(targets: list[int]) -> list[tuple[float, bytes]]:
+def full_speed_script(targets: list[int], acceleration: int = 200_000) -> list[tuple[float, bytes]]:
     script = [
         (10.0, encode_frame(MsgType.HELLO, 1, encode_hello())),
-        (20.0, encode_frame(MsgType.SET_LIMITS, 2, encode_limits([5000] * 4, [200_000] * 4))),
+        (20.0, encode_frame(MsgType.SET_LIMITS, 2, encode_limits([FULL_SPEED] * 4, [acceleration] * 4))),
         (30.0, encode_frame(MsgType.SET_ENABLE, 3, encode_enable(True))),
         (40.0, encode_frame(MsgType.SET_TARGETS, 4, encode_targets(targets))),
     ]
@@ -94,7 +103,7 @@ def test_avr_build_moves_its_motors_along_a_streamed_motion_and_holds_after_the_
     velocities = [2_000_000, -1_500_000, 700_000, -300_000]  # millisteps/s: whole steps per 10 ms
     script = [
         (10.0, encode_frame(MsgType.HELLO, 1, encode_hello())),
-        (20.0, encode_frame(MsgType.SET_LIMITS, 2, encode_limits([5000] * 4, [200_000] * 4))),
+        (20.0, encode_frame(MsgType.SET_LIMITS, 2, encode_limits([FULL_SPEED] * 4, [200_000] * 4))),
         (30.0, encode_frame(MsgType.SET_ENABLE, 3, encode_enable(True))),
     ]
     commands = 30
@@ -136,3 +145,53 @@ def test_step_interrupt_finishes_within_one_tick_with_all_motors_at_full_speed(t
     run = run_avr(full_speed_script([3000, -3000, 3000, -3000]), 20, tmp_path)
     assert run.isr_count > 0
     assert run.isr_max_cycles < TICK_CYCLES
+
+
+STATUS_PERIOD_MS = 20.0
+REVERSAL_MS = 240.0  # while all four motors cruise towards their first targets
+
+
+@pytest.fixture(scope="module")
+def reversing_run(tmp_path_factory) -> AvrRun:
+    """Four motors at full speed with the largest acceleration, in both directions, each reversed midway."""
+    script = full_speed_script([4000, -4000, 3000, -3000], acceleration=1_000_000)[:-30]
+    script.append(
+        (REVERSAL_MS, encode_frame(MsgType.SET_TARGETS, 5, encode_targets([-2000, 2000, -1000, 1000])))
+    )
+    script += [(50.0 + STATUS_PERIOD_MS * i, encode_frame(MsgType.GET_STATUS, 10 + i)) for i in range(50)]
+    return run_avr(script, 20, tmp_path_factory.mktemp("reversing"))
+
+
+def test_avr_build_steps_at_full_speed_and_its_step_pulses_are_the_positions_it_reports(reversing_run):
+    reports = statuses(reversing_run)
+    assert list(reports[-1].positions) == [-2000, 2000, -1000, 1000]
+    assert reports[-1].velocities == (0, 0, 0, 0)
+    # every STEP rising edge on PORTA, signed by its DIR pin, is one step of the reported position
+    assert reversing_run.pulse_counts == list(reports[-1].positions)
+    # cruising before and after the reversal: 10 steps per ms (one per tick) on every motor
+    cruising = [
+        (earlier, later)
+        for earlier, later in itertools.pairwise(reports)
+        if earlier.velocities == later.velocities and all(abs(v) == FULL_SPEED for v in later.velocities)
+    ]
+    assert {tuple(v > 0 for v in later.velocities) for _, later in cruising} == {
+        (True, False, True, False),
+        (False, True, False, True),
+    }
+    per_period = FULL_SPEED * STATUS_PERIOD_MS / 1000
+    for earlier, later in cruising:
+        for p0, p1, v in zip(earlier.positions, later.positions, later.velocities, strict=True):
+            assert abs((p1 - p0) - per_period * (1 if v > 0 else -1)) <= 1, (earlier, later)
+
+
+def test_avr_build_step_pulses_meet_the_dm542_timings_at_full_speed(reversing_run):
+    run = reversing_run
+    timings = (run.min_high_cycles, run.min_low_cycles, run.min_dir_setup_cycles)
+    assert run.min_high_cycles >= MIN_STEP_HIGH_CYCLES, timings
+    assert run.min_low_cycles >= MIN_STEP_LOW_CYCLES, timings
+    assert run.min_dir_setup_cycles >= MIN_DIR_SETUP_CYCLES, timings
+
+
+def test_step_interrupt_finishes_within_one_tick_while_reversing_at_full_speed(reversing_run):
+    assert reversing_run.isr_count > 0
+    assert reversing_run.isr_max_cycles < TICK_CYCLES

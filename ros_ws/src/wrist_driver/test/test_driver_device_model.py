@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wrist_driver.device_model import FIRST_BOOT_ID, DeviceModel, next_boot_id
+from wrist_driver.device_model import FIRST_BOOT_ID, DeviceConfig, DeviceModel, next_boot_id
 from wrist_driver.framing import Frame
 from wrist_driver.messages import (
     HelloReply,
@@ -20,6 +20,9 @@ from wrist_driver.messages import (
     encode_targets,
 )
 from wrist_driver.stepper import MAX_MOTION_TARGET, MOTION_LEAD_MS, StepperChannel
+
+MAX_STEP_RATE = DeviceConfig().max_step_rate  # steps/s (config.h)
+TOO_FAST = MAX_STEP_RATE * 1000 + 1  # millisteps/s: just beyond it
 
 
 def request(device, msg_type, seq, body=b"", now_ms=0):
@@ -209,8 +212,8 @@ def test_set_position_is_busy_for_a_motor_whose_target_moves_even_at_zero_speed(
 @pytest.mark.parametrize(
     ("targets", "velocities", "reason"),
     [
-        ([0, 0, 0, 0], [5_000_001, 0, 0, 0], NakReason.BAD_VALUE),
-        ([0, 0, 0, 0], [0, 0, 0, -5_000_001], NakReason.BAD_VALUE),
+        ([0, 0, 0, 0], [TOO_FAST, 0, 0, 0], NakReason.BAD_VALUE),
+        ([0, 0, 0, 0], [0, 0, 0, -TOO_FAST], NakReason.BAD_VALUE),
         ([MAX_MOTION_TARGET + 1, 0, 0, 0], [0, 0, 0, 0], NakReason.BAD_VALUE),
         ([0, -(2**31), 0, 0], [0, 0, 0, 0], NakReason.BAD_VALUE),
         ([0, 0, 0], [0, 0, 0], NakReason.BAD_LENGTH),
@@ -259,7 +262,7 @@ channel_commands = st.lists(
 
 @given(
     channel_commands,
-    st.integers(1, 5000),
+    st.integers(1, MAX_STEP_RATE),
     st.integers(1, 1_000_000),
 )
 @settings(max_examples=200, deadline=None)
@@ -334,7 +337,7 @@ def test_a_motor_on_a_fine_ramp_steps_where_the_trajectory_crosses_each_step():
 
 def test_out_of_range_or_short_fine_motions_are_refused_whole():
     device = ready_device()
-    assert fine_motion(device, 3, [0] * 4, [0, 0, 0, 5_000_001]).body == bytes((NakReason.BAD_VALUE,))
+    assert fine_motion(device, 3, [0] * 4, [0, 0, 0, TOO_FAST]).body == bytes((NakReason.BAD_VALUE,))
     assert request(device, MsgType.SET_MOTION_FINE, 4, encode_targets([1, 2, 3, 4])).body == bytes(
         (NakReason.BAD_LENGTH,)
     )

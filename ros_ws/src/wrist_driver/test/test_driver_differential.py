@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).parent / "vectors"))
 from firmware_host import build_host_binary
 from vector_format import Session, tohex
 
-from wrist_driver.device_model import next_boot_id
+from wrist_driver.device_model import DeviceConfig, next_boot_id
 from wrist_driver.framing import FrameParser, encode_frame
 from wrist_driver.messages import (
     MsgType,
@@ -77,13 +77,14 @@ def test_both_parsers_yield_the_same_frames_and_rejections(core, stream):
 
 
 int32 = st.integers(-(2**31), 2**31 - 1)
+TOP_FEED = DeviceConfig().max_step_rate * 1000  # millisteps/s (config.h)
 small_steps = st.integers(-5000, 5000)
 motion_targets = st.one_of(
     small_steps, st.sampled_from([MAX_MOTION_TARGET, -MAX_MOTION_TARGET, MAX_MOTION_TARGET + 1, -(2**31)])
 )
-# millisteps/s: mostly within the device's 5000 steps/s, now and then just beyond (NAK BAD_VALUE)
+# millisteps/s: mostly within the device's max_step_rate, now and then just beyond (NAK BAD_VALUE)
 feedforward = st.one_of(
-    st.integers(-5_000_000, 5_000_000), st.integers(-3000, 3000), st.sampled_from([5_000_001, -5_000_001])
+    st.integers(-TOP_FEED, TOP_FEED), st.integers(-3000, 3000), st.sampled_from([TOP_FEED + 1, -TOP_FEED - 1])
 )
 requests = st.one_of(
     st.builds(lambda v: (MsgType.HELLO, encode_hello(v)), st.sampled_from([3, 3, 3, 2])),
@@ -158,7 +159,7 @@ def test_both_boot_counters_count_on_alike(core, stored):
 
 
 valid_limits = st.tuples(
-    st.lists(st.integers(1, 5000), min_size=4, max_size=4),
+    st.lists(st.integers(1, DeviceConfig().max_step_rate), min_size=4, max_size=4),
     st.lists(st.integers(1, 1_000_000), min_size=4, max_size=4),
 )
 streamed = st.lists(

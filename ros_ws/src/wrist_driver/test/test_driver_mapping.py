@@ -98,7 +98,12 @@ def test_step_rates_agree_with_the_step_targets_along_a_ramp():
 
 
 def test_reeled_in_cable_is_the_spool_angle_times_its_radius_with_direction_and_zero():
-    mapping = MotorMapping(spool_radius=0.008, directions=(1, -1, 1, 1), zero_offset_steps=(0, 100, 0, 0))
+    mapping = MotorMapping(
+        spool_radius=0.008,
+        microsteps_per_rev=3200,
+        directions=(1, -1, 1, 1),
+        zero_offset_steps=(0, 100, 0, 0),
+    )
     steps = np.array([3200, 100 - 3200, 0, -1600])
     np.testing.assert_allclose(
         mapping.reeled_in(steps), [2 * np.pi * 0.008, 2 * np.pi * 0.008, 0.0, -np.pi * 0.008]

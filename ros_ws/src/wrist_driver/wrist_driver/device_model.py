@@ -26,7 +26,7 @@ from wrist_driver.messages import (
 )
 from wrist_driver.stepper import MAX_MOTION_TARGET, MOTION_LEAD_MS, StepperChannel
 
-FIRMWARE_VERSION = (1, 4, 0)
+FIRMWARE_VERSION = (1, 5, 0)
 MAX_ACCELERATION = 1_000_000
 """Largest accepted acceleration limit (steps/s²)."""
 FIRST_BOOT_ID = 1
@@ -47,9 +47,9 @@ class DeviceConfig:
     """Compile-time constants of the firmware (firmware/src/config.h)."""
 
     motor_count: int = 4
-    microsteps_per_rev: int = 3200  # 200 full steps x 16, the DM542 DIP switches' setting
+    microsteps_per_rev: int = 6400  # 200 full steps x 32, the DM542 DIP switches' setting
     watchdog_ms: int = 200
-    max_step_rate: int = 5_000
+    max_step_rate: int = 10_000
     motion_lead_ms: int = MOTION_LEAD_MS
     protocol_version: int = PROTOCOL_VERSION  # another only to emulate an older or newer firmware
     firmware_version: tuple[int, int, int] = FIRMWARE_VERSION

@@ -40,7 +40,7 @@ class MotorMapping:
 
     motor_tendons: tuple[int, ...] = (1, 2, 4, 5)
     spool_radius: float = 0.006
-    microsteps_per_rev: int = 3200  # the firmware's (DeviceConfig): 200 full steps x 16 on the DM542s
+    microsteps_per_rev: int = 6400  # the firmware's (DeviceConfig): 200 full steps x 32 on the DM542s
     directions: tuple[int, ...] = (1, 1, 1, 1)
     zero_offset_steps: tuple[int, ...] = (0, 0, 0, 0)
     zero_lengths: tuple[float, ...] = (0.1, 0.1, 0.1, 0.1)
@@ -48,7 +48,7 @@ class MotorMapping:
     tendon_compliance: float = 0.0
     travel_min: float = -3.0 * math.pi
     travel_max: float = 3.0 * math.pi
-    max_speed: float = 3.0 * math.pi  # 1.5 rev/s = 4800 steps/s: within the firmware's MAX_STEP_RATE 5000
+    max_speed: float = 3.0 * math.pi  # 1.5 rev/s = 9600 steps/s: within the firmware's MAX_STEP_RATE 10000
     max_acceleration: float = 40.0 * math.pi
     names: tuple[str, ...] = field(default=MOTOR_NAMES)
 

@@ -51,14 +51,16 @@ model:
 motors:
   driven_tendons: [tendon_1, tendon_2, tendon_4, tendon_5]   # motor_1..motor_4 (DESIGN.md §2)
   step_angle: 0.031415926535897934   # rad, 1.8° full step (Table I)
-  microsteps: 16           # DM542 setting: its DIP switches must be set to 3200 pulses/rev (firmware config.h
-                           # MICROSTEPS_PER_REV = 3200; the driver refuses a firmware that reports another).
-                           # Was 8 (1600/rev): the microstep quantisation excites the wrist's ~7 Hz mode. Measured
-                           # through the simulated graph (make demo), computed torque, nominal smooth motions:
-                           # rate RMSE 0.380 -> 0.222 deg/s, angle RMSE 0.037 -> 0.031 deg (ideal feedback
-                           # 0.33 -> 0.20 deg/s); steps settle in 1.13 s (was 1.05), SSE 0.001-0.012 deg (was
-                           # 0.001-0.015). 16 needs 3056 steps/s at max_speed 6 rad/s, inside the firmware's
-                           # MAX_STEP_RATE 5000; 32 would need 6112 (the driver refuses to configure).
+  microsteps: 32           # DM542 setting: its DIP switches must be set to 6400 pulses/rev (firmware config.h
+                           # MICROSTEPS_PER_REV = 6400; the driver refuses a firmware that reports another).
+                           # Every microstep rings the wrist's ~6 Hz tendon mode (bench/bench_mode.py), so the
+                           # step size sets the rate error's floor. Measured through the simulated graph
+                           # (computed torque, nominal smooth motions): 8 -> 16 took the rate RMSE from 0.380 to
+                           # 0.222 deg/s (before SET_MOTION_FINE); 16 -> 32 from 0.131 to 0.093 deg/s, angle
+                           # 0.018 -> 0.017 deg (graph subset, BENCHMARKS.md). 32 needs 6112 steps/s at
+                           # max_speed 6 rad/s, inside the firmware's MAX_STEP_RATE 10000 (firmware 1.5.0: 5000
+                           # before); 64 would need 12223, and max_speed cannot drop: the 50 deg in 2 s motions
+                           # need close to 6 rad/s of the spools.
   max_torque: 0.35         # N·m (Table I)
   spool_radius: 0.008      # m, ASSUMED spool on the motor shaft: 0.35 N·m / 8 mm = 43.75 N maximum tension
   max_speed: 6.0           # rad/s, ASSUMED usable stepper speed under load

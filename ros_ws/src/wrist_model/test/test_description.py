@@ -21,7 +21,7 @@ def test_the_model_is_built_from_the_same_geometry():
 
 def test_the_transmission_follows_from_the_motors_section():
     description = WristDescription.load()
-    assert description.microsteps_per_rev == 3200  # 200 full steps x 16
+    assert description.microsteps_per_rev == 6400  # 200 full steps x 32
     assert description.max_tension == pytest.approx(0.35 / 0.008)
 
 

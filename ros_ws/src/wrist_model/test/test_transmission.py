@@ -33,7 +33,7 @@ def test_every_value_is_the_description_s_own(transmission):
     assert transmission["motor_tendons"] == [1, 2, 4, 5]  # 1-based: tendons 1, 2, 4, 5 (DESIGN.md §2)
     assert transmission["motor_tendons"] == [i + 1 for i in described.motor_tendons]
     assert transmission["spool_radius"] == described.spool_radius == 0.008
-    assert transmission["microsteps_per_rev"] == described.microsteps_per_rev == 3200
+    assert transmission["microsteps_per_rev"] == described.microsteps_per_rev == 6400
     assert transmission["zero_tension"] == described.pretension == 2.0
     assert transmission["tendon_compliance"] == 1.0 / described.tendon_stiffness
     assert transmission["max_speed"] == described.max_speed == 6.0

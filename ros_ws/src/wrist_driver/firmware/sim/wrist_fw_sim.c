@@ -11,8 +11,15 @@
  * 115200 Bd (one byte per 86.8 us). Every byte the firmware transmits is collected; each complete frame
  * (bytes up to a 0x00) is printed as "rx <time_us> <hex>". ISR_ADDRESS is the byte address of the step
  * interrupt (__vector_17, TIMER1_COMPA, from avr-nm); every invocation is timed in cycles from its first
- * instruction to its reti. The run ends LINGER_MS after the last scripted byte and prints
- * "isr <count> <max cycles> <mean cycles> <busy fraction>" and "end <simulated ms>".
+ * instruction to its reti. PORTA's pins are watched (STEP of motor 1..4 on PA0 PA2 PA4 PA6, its DIR on PA1
+ * PA3 PA5 PA7, high = negative): each STEP rising edge counts one step, signed by its DIR level at that edge,
+ * and the DM542's pulse timings are measured in cycles (16 MHz): the shortest STEP high time, the shortest
+ * STEP low time between two pulses of a motor and the shortest time from a DIR change to the next STEP rising
+ * edge of that motor (only edges after a DIR change; a DIR change in the same write as the edge counts 0).
+ * The run ends LINGER_MS after the last scripted byte and prints
+ * "isr <count> <max cycles> <mean cycles> <busy fraction>",
+ * "pins <steps m1> <steps m2> <steps m3> <steps m4> <min high> <min low> <min dir set-up>" (a minimum never
+ * observed is -1) and "end <simulated ms>".
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -26,6 +33,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <avr_ioport.h>
 #include <avr_uart.h>
 #include <sim_avr.h>
 #include <sim_elf.h>
@@ -65,6 +73,63 @@ static void on_uart_output(struct avr_irq_t* irq, uint32_t value, void* param) {
     rx_length = 0;
   }
 }
+
+// PORTA as the pins show it: the notifications of one write only update these; the main loop then takes
+// the write's changes as one event (DIR changes before STEP edges), after every instruction.
+static uint8_t porta_levels = 0;
+static uint64_t porta_write_cycle = 0;
+
+static void on_porta_pin(struct avr_irq_t* irq, uint32_t value, void* param) {
+  (void)irq;
+  uint8_t bit = (uint8_t)(1u << (uintptr_t)param);
+  uint8_t levels = value ? (uint8_t)(porta_levels | bit) : (uint8_t)(porta_levels & ~bit);
+  if (levels != porta_levels) {
+    porta_levels = levels;
+    porta_write_cycle = avr->cycle;
+  }
+}
+
+#define MOTORS 4
+#define NEVER UINT64_MAX
+
+typedef struct {
+  uint8_t seen;  // the levels already accounted for
+  int64_t steps[MOTORS];
+  uint64_t rise[MOTORS], fall[MOTORS], dir_change[MOTORS];  // NEVER: none yet (dir_change: none pending)
+  uint64_t min_high, min_low, min_setup;
+} pin_stats_t;
+
+static void pin_stats_init(pin_stats_t* stats) {
+  memset(stats, 0, sizeof *stats);
+  for (int m = 0; m < MOTORS; ++m) stats->rise[m] = stats->fall[m] = stats->dir_change[m] = NEVER;
+  stats->min_high = stats->min_low = stats->min_setup = NEVER;
+}
+
+static void keep_min(uint64_t* minimum, uint64_t value) {
+  if (value < *minimum) *minimum = value;
+}
+
+static void pin_stats_update(pin_stats_t* stats, uint8_t levels, uint64_t at) {
+  uint8_t changed = levels ^ stats->seen;
+  for (int m = 0; m < MOTORS; ++m) {
+    uint8_t step_bit = (uint8_t)(1u << (2 * m)), dir_bit = (uint8_t)(1u << (2 * m + 1));
+    if (changed & dir_bit) stats->dir_change[m] = at;
+    if (!(changed & step_bit)) continue;
+    if (levels & step_bit) {
+      stats->steps[m] += (levels & dir_bit) ? -1 : 1;
+      if (stats->fall[m] != NEVER) keep_min(&stats->min_low, at - stats->fall[m]);
+      if (stats->dir_change[m] != NEVER) keep_min(&stats->min_setup, at - stats->dir_change[m]);
+      stats->dir_change[m] = NEVER;
+      stats->rise[m] = at;
+    } else {
+      if (stats->rise[m] != NEVER) keep_min(&stats->min_high, at - stats->rise[m]);
+      stats->fall[m] = at;
+    }
+  }
+  stats->seen = levels;
+}
+
+static long long or_minus_one(uint64_t minimum) { return minimum == NEVER ? -1 : (long long)minimum; }
 
 static int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -193,6 +258,12 @@ int main(int argc, char** argv) {
 
   avr = load(argv[1]);
   avr_irq_t* uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+  for (uintptr_t pin = 0; pin < 8; ++pin) {
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('A'), (int)pin), on_porta_pin,
+                            (void*)pin);
+  }
+  pin_stats_t pins;
+  pin_stats_init(&pins);
 
   uint64_t end_cycle = (count ? script[count - 1].at_cycle : 0) + linger_cycles;
   size_t sent = 0;
@@ -207,6 +278,7 @@ int main(int argc, char** argv) {
     }
     int is_reti = in_isr && avr->flash[pc] == 0x18 && avr->flash[pc + 1] == 0x95;
     int state = avr_run(avr);
+    if (porta_levels != pins.seen) pin_stats_update(&pins, porta_levels, porta_write_cycle);
     if (is_reti) {
       uint64_t spent = avr->cycle - isr_entry;
       in_isr = 0;
@@ -223,6 +295,9 @@ int main(int argc, char** argv) {
   double busy = (double)isr_total / (double)avr->cycle;
   printf("isr %llu %llu %.1f %.4f\n", (unsigned long long)isr_count, (unsigned long long)isr_max,
          isr_count ? (double)isr_total / (double)isr_count : 0.0, busy);
+  printf("pins %lld %lld %lld %lld %lld %lld %lld\n", (long long)pins.steps[0], (long long)pins.steps[1],
+         (long long)pins.steps[2], (long long)pins.steps[3], or_minus_one(pins.min_high),
+         or_minus_one(pins.min_low), or_minus_one(pins.min_setup));
   printf("end %llu\n", (unsigned long long)(avr->cycle * 1000ULL / FREQUENCY));
   return 0;
 }

@@ -9,21 +9,24 @@ namespace wrist {
 // a velocity) and motion_lead_ms in HELLO_REPLY.
 const uint8_t PROTOCOL_VERSION = 4;
 const uint8_t FIRMWARE_MAJOR = 1;
-const uint8_t FIRMWARE_MINOR = 4;  // 1.4.0: SET_MOTION_FINE; 1.3.0: 3200 microsteps/rev (was 1600 in 1.2.0)
+// 1.5.0: 6400 microsteps/rev and 10000 steps/s; 1.4.0: SET_MOTION_FINE; 1.3.0: 3200 microsteps/rev (was 1600)
+const uint8_t FIRMWARE_MINOR = 5;
 const uint8_t FIRMWARE_PATCH = 0;
 
 const uint8_t MOTOR_COUNT = 4;
-// 200 full steps (1.8 deg) x 16 microsteps: the DM542 DIP switches must be set to 3200 pulses/rev. 16, not
-// 8: quantisation at 1600/rev excited the wrist's ~7 Hz mode (wrist_model's wrist.yaml has the figures); the
-// host's mapping comes from that description and must match (the driver checks it against HELLO_REPLY).
-const uint16_t MICROSTEPS_PER_REV = 3200;
+// 200 full steps (1.8 deg) x 32 microsteps: the DM542 DIP switches must be set to 6400 pulses/rev. 32, not
+// 16 (or 8 before): every microstep rings the wrist's ~6 Hz tendon mode (wrist_model's wrist.yaml has the
+// figures); the host's mapping comes from that description and must match (the driver checks it against
+// HELLO_REPLY).
+const uint16_t MICROSTEPS_PER_REV = 6400;
 // Motors are disabled when no valid frame arrived for longer than this (the issue asks for <= 250 ms).
 const uint16_t WATCHDOG_MS = 200;
-// One step pulse needs a high and a low timer tick: at most half the tick rate. At 10 kHz the step
-// interrupt (measured in simavr: mean 638, worst 810 cycles with four motors at full speed) fits the 1600
-// cycles between ticks at 16 MHz with room for loop(); at 20 kHz (800 cycles) it would not.
+// The interrupt pulses STEP within its tick (3 us high, the rest of the tick low): at most one step per tick.
+// At 10 kHz it (measured in simavr with four motors at full speed, firmware/README.md) fits the 1600 cycles
+// between ticks at 16 MHz with room for loop(); at 20 kHz (800 cycles) it would not. 1.4.0 and before held
+// a pulse high for a whole tick, so a motor stepped at most every other tick (5000 steps/s).
 const uint32_t TICK_HZ = 10000;
-const uint16_t MAX_STEP_RATE = 5000;
+const uint16_t MAX_STEP_RATE = TICK_HZ;
 const uint32_t MAX_ACCELERATION = 1000000;
 const uint16_t TICKS_PER_PLAN = TICK_HZ / 1000;
 // A SET_MOTION target moves along its velocity for this many 1 ms plans, then holds: five 10 ms command

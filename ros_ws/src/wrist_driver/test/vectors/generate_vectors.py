@@ -16,6 +16,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from vector_format import VECTORS, Session, tohex
 
+from wrist_driver.device_model import DeviceConfig
 from wrist_driver.framing import FrameParser, cobs_encode, crc16, encode_frame
 from wrist_driver.messages import (
     MsgType,
@@ -28,6 +29,9 @@ from wrist_driver.messages import (
     encode_targets,
 )
 from wrist_driver.stepper import MAX_MOTION_TARGET, MOTION_LEAD_MS
+
+TOP_FEED = DeviceConfig().max_step_rate * 1000
+"""The fastest velocity a SET_MOTION or SET_MOTION_FINE may carry (millisteps/s)."""
 
 COBS_ANCHORS = [
     (b"", "01"),
@@ -100,7 +104,7 @@ def write_fine_motion_sessions(out: Writer, hello: bytes) -> None:
         seq += 1
         out.targets()
     # moving targets at the int32 extremes, then back
-    extremes = encode_motion_fine([2**31 - 1, -(2**31), -999, 1], [5_000_000, -5_000_000, -1, 1])
+    extremes = encode_motion_fine([2**31 - 1, -(2**31), -999, 1], [TOP_FEED, -TOP_FEED, -1, 1])
     out.send(wire(MsgType.SET_MOTION_FINE, seq, extremes))
     out.advance(2)
     out.targets()
@@ -115,7 +119,7 @@ def write_fine_motion_sessions(out: Writer, hello: bytes) -> None:
     out.send(wire(MsgType.SET_MOTION_FINE, 2, encode_motion_fine([1, 2, 3, 4], [0, 0, 0, 0])))  # disabled
     out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
     out.send(wire(MsgType.SET_MOTION_FINE, 4, encode_targets([1, 2, 3, 4])))  # 16 bytes, not 32
-    top = 5_000_000
+    top = TOP_FEED
     out.send(wire(MsgType.SET_MOTION_FINE, 5, encode_motion_fine([0, 0, 0, 0], [0, top + 1, 0, 0])))
     out.send(wire(MsgType.SET_MOTION_FINE, 6, encode_motion_fine([7_000, 0, 0, 0], [0, 0, -top - 1, 0])))
     out.targets()  # refused whole: nothing applied
@@ -137,11 +141,11 @@ def write_fine_motion_sessions(out: Writer, hello: bytes) -> None:
         choice = fuzz.random()
         if choice < 0.45:
             targets = [fuzz.randrange(-3_000_000, 3_000_000) for _ in range(4)]
-            velocities = [fuzz.choice([0, fuzz.randrange(-5_000_000, 5_000_001)]) for _ in range(4)]
+            velocities = [fuzz.choice([0, fuzz.randrange(-TOP_FEED, TOP_FEED + 1)]) for _ in range(4)]
             out.send(wire(MsgType.SET_MOTION_FINE, seq, encode_motion_fine(targets, velocities)))
         elif choice < 0.55:
             targets = [fuzz.randrange(-3000, 3000) for _ in range(4)]
-            velocities = [fuzz.randrange(-5_000_000, 5_000_001) for _ in range(4)]
+            velocities = [fuzz.randrange(-TOP_FEED, TOP_FEED + 1) for _ in range(4)]
             out.send(wire(MsgType.SET_MOTION, seq, encode_motion(targets, velocities)))
         elif choice < 0.6:
             out.send(wire(MsgType.GET_STATUS, seq))
@@ -254,7 +258,7 @@ def write_motion_sessions(out: Writer, hello: bytes) -> None:
     out.send(wire(MsgType.SET_ENABLE, 3, encode_enable(True)))
     out.send(wire(MsgType.SET_MOTION, 4, encode_targets([1, 2, 3, 4])))  # 16 bytes, not 32
     out.send(wire(MsgType.SET_MOTION, 5, encode_motion([1, 2, 3], [0, 0, 0])))
-    top = 5000 * 1000  # max_step_rate, millisteps/s
+    top = TOP_FEED
     out.send(wire(MsgType.SET_MOTION, 6, encode_motion([0, 0, 0, 0], [0, top + 1, 0, 0])))
     out.send(wire(MsgType.SET_MOTION, 7, encode_motion([0, 0, 0, 0], [0, 0, -top - 1, 0])))
     out.send(wire(MsgType.SET_MOTION, 8, encode_motion([0, 0, 0, -(2**31)], [0, 0, 0, 0])))
@@ -444,7 +448,7 @@ def main() -> None:
         choice = fuzz.random()
         if choice < 0.4:
             targets = [fuzz.randrange(-3000, 3000) for _ in range(4)]
-            velocities = [fuzz.randrange(-5_000_000, 5_000_001) for _ in range(4)]
+            velocities = [fuzz.randrange(-TOP_FEED, TOP_FEED + 1) for _ in range(4)]
             out.send(wire(MsgType.SET_MOTION, seq, encode_motion(targets, velocities)))
         elif choice < 0.5:
             targets = [fuzz.randrange(-3000, 3000) for _ in range(4)]
