@@ -18,6 +18,15 @@ wrist_controller:
     kp: [10.0, 10.0]
     ki: [1000.0, 1000.0]
     kd: [0.0, 0.0]
+    # Computed torque: the feedback error a_d - a passes a notch at the wrist's tendon mode (notch.py):
+    # the tracker's noise near it, and the ringing the camera sees 50 ms late, would otherwise go back to the
+    # spools and ring it again. 6.0 Hz: the nominal rig's mode at rest (bench/bench_mode.py: 5.97 Hz,
+    # damping 0.215); damping 1.0 makes the notch 12 Hz wide at -3 dB, over the 5.4-7.8 Hz the rate error
+    # peaks at across the poses, and costs 19 deg of phase at 1 Hz. Graph subset (computed torque, nominal,
+    # smooth motions) at 32 microsteps: rate RMSE 0.093 deg/s without it, 0.083 at damping 0.5, 0.080 at 1.0.
+    # 0 = no notch.
+    feedback_notch_frequency: 6.0
+    feedback_notch_damping: 1.0
     # Kinematic PID gains (dimensionless, 1/s, s): corrections of the reference angles. Chosen as the fastest
     # that stays stable with the tracker's latency (K_P 0.3 or more rings; PSO runs that ignored the latency
     # picked gains that oscillate on the simulated rig).

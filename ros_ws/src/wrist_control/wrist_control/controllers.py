@@ -10,7 +10,8 @@ Computed torque (paper eqs. 20–22, DESIGN.md §5), in the model's coordinates 
     τ = M(q_d) (q̈_d + e_f) + C(q_d, q̇_d) q̇_d + D q̇_d + K q_d − F(q_d, q̇_d)
 
 K_I = 0 is the paper's PD law; a small K_I removes the steady-state error that the tendons' inability to
-produce every strain mode (and any model mismatch) leaves.
+produce every strain mode (and any model mismatch) leaves. The error a_d − a may first pass a notch at the
+wrist's tendon mode (notch.py), so that the feedback does not ring it.
     T = argmin ‖A K⁻¹ (B(q_d) T − τ)‖   with  T_min ≤ T ≤ T_max          (allocation.py)
     l = l(q_d + N K⁻¹ (B T − τ)),   N = I − S A
 
@@ -38,6 +39,7 @@ import numpy as np
 
 from .adaptation import ModelAdaptation
 from .allocation import TensionAllocator
+from .notch import NotchFilter
 from .recent import RecentDynamics
 from .shape import ShapeMap
 
@@ -127,8 +129,11 @@ class ComputedTorqueController:
         ki=0.0,
         integral_limit: float = 0.1,
         adaptation_memory: float | None = None,
+        notch: NotchFilter | None = None,
     ) -> None:
         self.targets = _TendonTargets(model, actuated, min_tension, max_tension)
+        # The feedback error through a notch at the wrist's tendon mode (notch.py); None: unfiltered.
+        self.notch = notch
         self.kp, self.ki, self.kd = _gains(kp, "kp"), _gains(ki, "ki"), _gains(kd, "kd")
         if not integral_limit > 0.0:
             raise ValueError(f"integral_limit must be > 0 rad·s, got {integral_limit}")
@@ -146,12 +151,16 @@ class ComputedTorqueController:
         self.integral[:] = 0.0
         if self.adaptation is not None:
             self.adaptation.reset()
+        if self.notch is not None:
+            self.notch.reset()
 
     def step(self, desired: tuple, measured: tuple, dt: float, integrate: bool = True) -> ControlOutput:
         desired = tuple(np.asarray(x, dtype=float) for x in desired)
         a_d, rate_d, _ = desired
         a, rate = (np.asarray(x, dtype=float) for x in measured)
         error = a_d - a
+        if self.notch is not None:
+            error = self.notch(error)
         if integrate:
             self.integral = np.clip(
                 self.integral + error * max(dt, 0.0), -self.integral_limit, self.integral_limit

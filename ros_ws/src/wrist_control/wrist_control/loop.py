@@ -13,6 +13,7 @@ import numpy as np
 from .controllers import ComputedTorqueController, ControlOutput, KinematicPIDController
 from .estimator import EstimatorSettings, JointEstimate, JointStateEstimator, proprioception_for
 from .governor import ReferenceGovernor
+from .notch import NotchFilter
 from .reference import SampledReference
 from .trajectories import LIMIT
 
@@ -42,6 +43,14 @@ def estimator_settings(parameters: dict) -> EstimatorSettings:
     )
 
 
+def feedback_notch(parameters: dict) -> NotchFilter | None:
+    """The computed-torque feedback's notch (notch.py) at the loop's rate; None if its frequency is 0."""
+    frequency = parameters.get("feedback_notch_frequency", 0.0)
+    if not frequency:
+        return None
+    return NotchFilter(frequency, parameters["feedback_notch_damping"], 1.0 / parameters["rate"])
+
+
 def build_controller(model, mode: str, parameters: dict):
     actuated = list(model.motor_tendons)
     if mode == "computed_torque":
@@ -55,6 +64,7 @@ def build_controller(model, mode: str, parameters: dict):
             max_tension=parameters["max_tension"],
             integral_limit=parameters["integral_limit"],
             adaptation_memory=parameters["adaptation_memory"] if parameters["adaptation"] else None,
+            notch=feedback_notch(parameters),
         )
     if mode == "pid":
         return KinematicPIDController(

@@ -46,6 +46,19 @@ SPECS = (
         unit="rad*s",
     ),
     ParameterSpec(
+        "feedback_notch_frequency",
+        "computed torque: notch on the feedback error at the wrist's tendon mode; 0 = none",
+        minimum=0.0,
+        maximum=500.0,
+        unit="Hz",
+    ),
+    ParameterSpec(
+        "feedback_notch_damping",
+        "computed torque: the notch's damping ratio (its -3 dB band is 2 x this x the frequency wide)",
+        minimum=0.01,
+        maximum=10.0,
+    ),
+    ParameterSpec(
         "min_tension", "pretension, lowest commanded tension", minimum=0.0, maximum=100.0, unit="N"
     ),
     ParameterSpec("max_tension", "highest commanded tension", minimum=0.1, maximum=200.0, unit="N"),
@@ -130,8 +143,18 @@ SPECS = (
     ),
 )
 
+
 #: What must hold between them (a change that breaks one is refused with its reason, nothing changes).
-RULES = (ordered("min_tension", "max_tension", unit="N"),)
+def _notch_below_nyquist(values) -> str | None:
+    frequency, rate = values["feedback_notch_frequency"], values["rate"]
+    if frequency == 0.0 or frequency < rate / 2.0:
+        return None
+    return (
+        f"feedback_notch_frequency ({frequency} Hz) must be 0 or below half the loop rate ({rate / 2.0} Hz)"
+    )
+
+
+RULES = (ordered("min_tension", "max_tension", unit="N"), _notch_below_nyquist)
 
 
 def default_params_path() -> Path:
