@@ -52,6 +52,10 @@ wrist_controller:
     # from the force balance wherever the wrist holds still, fed to the law's model; forgetting time (s).
     adaptation: true
     adaptation_memory: 30.0
+    # The law puts a new estimate in force through two first-order lags of half this (s) each: the first
+    # estimates after a motion otherwise moved every tendon by 8 steps (nominal) to 4.6 mm (mismatched)
+    # within one tick, and the jerk rang the wrist's tendon mode. 0 = at once.
+    adaptation_smoothing: 0.3
     # Carry each joint state from its stamp (the camera image's, 50-83 ms old) to the control instant:
     # "desired" along the desired motion (the tracking error at the image carried unchanged), "measured"
     # along its own measured rate (the tracker's rate is noisy), "none".

@@ -83,6 +83,41 @@ def test_bad_settings_are_refused(models):
     nominal, loaded = models
     with pytest.raises(ValueError, match="memory"):
         ModelAdaptation(nominal, loaded, np.eye(2, 7), memory=0.0)
+    with pytest.raises(ValueError, match="smoothing"):
+        ModelAdaptation(nominal, loaded, np.eye(2, 7), smoothing=-0.1)
+
+
+def test_the_estimate_in_force_follows_the_estimate_smoothly_and_without_overshoot(models):
+    nominal, loaded = models
+    controller = law(nominal)
+    at_once = ModelAdaptation(nominal, loaded, controller.angle_weight, memory=1e6)
+    smoothed = ModelAdaptation(nominal, loaded, controller.angle_weight, memory=1e6, smoothing=0.3)
+    for adaptation in (at_once, smoothed):
+        for sample in balances(controller.targets.shape, nominal, loaded, [(0.87, 0.0)], (0.8, 0.5)):
+            adaptation.update(*sample, dt=0.01)
+    np.testing.assert_array_equal(at_once.theta, smoothed.theta)
+    target, start = smoothed.theta.copy(), np.array([1.0, 0.0])
+    assert not np.allclose(target, start)
+    np.testing.assert_array_equal(at_once.follow(0.01), at_once.theta - start)  # 0: in force at once
+    path = [smoothed.law_theta.copy()]
+    for _ in range(300):
+        smoothed.follow(0.01)
+        path.append(smoothed.law_theta.copy())
+    path = np.array(path)
+    fraction = (path - start) / (target - start)  # 0 -> 1 along each component
+    steps = np.diff(fraction, axis=0)
+    assert np.all(steps >= -1e-12) and np.all(fraction <= 1.0 + 1e-12)  # monotone: no overshoot
+    assert steps[0].max() < 0.01  # starts with (almost) zero slope: no jerk of the tendons
+    # two lags of 0.15 s: (1 + t/τ) e^(-t/τ) left after t
+    assert fraction[30] == pytest.approx(1 - (1 + 2.0) * np.exp(-2.0), abs=0.01)
+    np.testing.assert_allclose(path[-1], target, atol=1e-6)
+    # the law's dynamics use the estimate in force
+    q = controller.targets.shape.coordinates(np.array([0.5, 0.0]))
+    fresh = ModelAdaptation(nominal, loaded, controller.angle_weight, smoothing=0.3)
+    fresh.take_over(smoothed)
+    fresh.law_theta = np.array([1.0, 0.0])
+    stiffness = fresh.dynamics(q, 0 * q, np.full(len(nominal.tendons), 2.0))[2]
+    np.testing.assert_allclose(stiffness, nominal.dynamics(q, 0 * q, np.full(len(nominal.tendons), 2.0)).K)
 
 
 def test_on_the_mismatched_plant_the_loop_learns_what_the_springs_and_payload_need():

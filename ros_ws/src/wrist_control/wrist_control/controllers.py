@@ -130,6 +130,7 @@ class ComputedTorqueController:
         integral_limit: float = 0.1,
         adaptation_memory: float | None = None,
         notch: NotchFilter | None = None,
+        adaptation_smoothing: float = 0.0,
     ) -> None:
         self.targets = _TendonTargets(model, actuated, min_tension, max_tension)
         # The feedback error through a notch at the wrist's tendon mode (notch.py); None: unfiltered.
@@ -145,7 +146,9 @@ class ComputedTorqueController:
         self.adaptation = None
         if adaptation_memory is not None:
             loaded = model.with_payload(model.payload_mass + 1.0)  # a derived model: ``model`` is unchanged
-            self.adaptation = ModelAdaptation(model, loaded, self.angle_weight, memory=adaptation_memory)
+            self.adaptation = ModelAdaptation(
+                model, loaded, self.angle_weight, memory=adaptation_memory, smoothing=adaptation_smoothing
+            )
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -170,8 +173,10 @@ class ComputedTorqueController:
             self.kp * error + self.ki * self.integral + self.kd * (rate_d - rate)
         )
         tensions, lengths, tau, saturated = self._targets(desired, feedback)
-        if integrate and self.adaptation is not None and self._holding(desired, error, rate):
-            self._adapt(desired[0], tau, dt)
+        if self.adaptation is not None:
+            if integrate and self._holding(desired, error, rate):
+                self._adapt(desired[0], tau, dt)
+            self._take_in(desired[0], self.adaptation.follow(dt))
         if np.any(rate_d) or np.any(desired[2]):
             later, earlier = (self._targets(along(desired, d), feedback)[:2] for d in (RATE_STEP, -RATE_STEP))
             tension_rates = (later[0] - earlier[0]) / (2.0 * RATE_STEP)
@@ -195,7 +200,7 @@ class ComputedTorqueController:
             mass, damping, stiffness, force, tendon_map, *_, nominal = self.adaptation.dynamics(
                 q, qd, self.targets.undriven_tensions, with_nominal_mass=True
             )
-            return mass, self.adaptation.theta[0] * nominal, damping, stiffness, force, tendon_map
+            return mass, self.adaptation.law_theta[0] * nominal, damping, stiffness, force, tendon_map
         d = self.targets.dynamics(q, qd, self.targets.undriven_tensions)
         return d.M, d.M, d.C + d.D, d.K, d.F, d.B
 
@@ -210,7 +215,7 @@ class ComputedTorqueController:
         allocation = self.targets.allocator.allocate(driven, tau, residual_weight=self.angle_weight)
         unbalanced = driven @ allocation.tensions - tau
         # The settled shape deflects by K̂⁻¹ f = K₀⁻¹ f / κ̂ (the springs' rate estimate).
-        scale = 1.0 if self.adaptation is None else float(self.adaptation.theta[0])
+        scale = 1.0 if self.adaptation is None else float(self.adaptation.law_theta[0])
         lengths = self.targets.lengths(q_d, unbalanced / scale)
         return allocation.tensions, lengths, tau, allocation.saturated
 
@@ -227,18 +232,25 @@ class ComputedTorqueController:
         )
 
     def _adapt(self, angles: np.ndarray, applied: np.ndarray, dt: float) -> None:
-        """Feed one quasi-static tick to the estimate; move what it now explains out of the integral."""
+        """Feed one quasi-static tick to the estimate."""
         q_d = self.targets.shape.coordinates(angles)
         adaptation = self.adaptation
-        _, _, _, _, tendon_map, spring_force, weight, nominal_force, nominal_mass = adaptation.dynamics(
-            q_d, np.zeros_like(q_d), self.targets.undriven_tensions, with_nominal_mass=True
+        _, _, _, _, tendon_map, spring_force, weight, nominal_force = adaptation.dynamics(
+            q_d, np.zeros_like(q_d), self.targets.undriven_tensions
         )
-        mass = adaptation.theta[0] * nominal_mass
         # τ is the driven tendons' share; the rig's balance is against the undriven ones' pull as well.
         applied = applied + tendon_map @ self.targets.undriven_tensions
-        change = adaptation.update(applied, spring_force, weight, nominal_force, dt)
+        adaptation.update(applied, spring_force, weight, nominal_force, dt)
+
+    def _take_in(self, angles: np.ndarray, change: np.ndarray) -> None:
+        """The estimate in force moved by ``change``: move what it now explains out of the integral."""
         if not np.any(change) or not np.all(self.ki > 0.0):
             return
+        q_d = self.targets.shape.coordinates(angles)
+        *_, spring_force, weight, _, nominal_mass = self.adaptation.dynamics(
+            q_d, np.zeros_like(q_d), self.targets.undriven_tensions, with_nominal_mass=True
+        )
+        mass = self.adaptation.law_theta[0] * nominal_mass
         # Bumpless: the feedforward grew by [K₀ q, −G] Δθ; the integral's share of M̂ S u shrinks by as much
         # (seen through the angle weight W, where the two compare).
         feedforward = self.angle_weight @ (np.column_stack([spring_force, -weight]) @ change)

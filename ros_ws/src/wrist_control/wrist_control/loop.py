@@ -65,6 +65,7 @@ def build_controller(model, mode: str, parameters: dict):
             integral_limit=parameters["integral_limit"],
             adaptation_memory=parameters["adaptation_memory"] if parameters["adaptation"] else None,
             notch=feedback_notch(parameters),
+            adaptation_smoothing=parameters.get("adaptation_smoothing", 0.0),
         )
     if mode == "pid":
         return KinematicPIDController(
@@ -122,8 +123,7 @@ class ControlLoop:
         learned = getattr(self.controller, "adaptation", None)
         adaptation = getattr(controller, "adaptation", None)
         if learned is not None and adaptation is not None:  # new gains or bounds: keep what was learned
-            adaptation.theta, adaptation.covariance = learned.theta.copy(), learned.covariance.copy()
-            adaptation.samples = learned.samples
+            adaptation.take_over(learned)
         if mode == self.mode:
             controller.integral = np.clip(self.controller.integral, -controller.integral_limit,
                                           controller.integral_limit)  # fmt: skip

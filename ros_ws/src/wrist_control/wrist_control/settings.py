@@ -87,6 +87,13 @@ SPECS = (
         unit="s",
     ),
     ParameterSpec(
+        "adaptation_smoothing",
+        "time the law takes to put a new adaptation estimate in force (two lags of half this); 0 = at once",
+        minimum=0.0,
+        maximum=100.0,
+        unit="s",
+    ),
+    ParameterSpec(
         "feedback_prediction",
         "carry each joint state from its stamp to now: along the desired motion, its measured rate, or not",
         kind="string",

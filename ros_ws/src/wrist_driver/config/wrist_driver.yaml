@@ -137,8 +137,10 @@ wrist_driver:
     # [configure] A spool's step target moves only once its commanded angle is more than 0.5 + this many
     # microsteps from it (0: plain rounding). Plain rounding chattered: in make demo's 3 s holds each motor's
     # target changed 9-26 times, mostly one step back and forth as the feedback's noise moved the command across a
-    # half step, and every step rings the wrist on its elastic tendons (6-7 Hz). 0.3 about halves those
-    # changes; through the graph (computed torque, nominal) it took the smooth motions' rate RMSE 0.204 ->
-    # 0.191 deg/s (angle 0.020 -> 0.021 deg) and the steps' SSE 0.010-0.014 -> 0.007-0.013 deg; 0.6 held the
-    # holds stiller still but left more error (SSE 0.014 deg).
-    step_hysteresis: 0.3
+    # half step, and every step rings the wrist on its elastic tendons (6-7 Hz). At 16 microsteps 0.3 about
+    # halved those changes; through the graph (computed torque, nominal) it took the smooth motions' rate RMSE
+    # 0.204 -> 0.191 deg/s (angle 0.020 -> 0.021 deg) and the steps' SSE 0.010-0.014 -> 0.007-0.013 deg; 0.6
+    # left more error there (SSE 0.014 deg). At 32 microsteps (half the cable per step) 0.6 is about the band
+    # 0.3 was: graph subset, computed torque, nominal smooth motions, seeds 0-2: rate RMSE 0.084 (0.3) ->
+    # 0.078 (0.6) -> 0.083 deg/s (0.9), SSE 0.011 deg at each, angle 0.017 deg.
+    step_hysteresis: 0.6
