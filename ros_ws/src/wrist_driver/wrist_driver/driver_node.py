@@ -396,6 +396,9 @@ class DriverNode(LifecycleNode):
         try:
             mapping, settings = build_mapping(self.parameters), build_settings(self.parameters)
             envelope = build_envelope(self.parameters)
+            # Built here, so that a setting they refuse fails the configure with its reason.
+            rate_limiter = RateLimiter(mapping.max_speed * self.parameters["command_speed_factor"])
+            step_targets = StepHysteresis(mapping, self.parameters["step_hysteresis"])
             connection = DeviceConnection(
                 settings,
                 mapping,
@@ -422,8 +425,7 @@ class DriverNode(LifecycleNode):
         self._motion_lead = hello.motion_lead_ms / 1000
         timeout = self.parameters["command_watchdog"]
         self.envelope = envelope
-        self.rate_limiter = RateLimiter(mapping.max_speed * self.parameters["command_speed_factor"])
-        self.step_targets = StepHysteresis(mapping, self.parameters["step_hysteresis"])
+        self.rate_limiter, self.step_targets = rate_limiter, step_targets
         self.arbiter, self.watchdog = SourceArbiter(timeout), CommandWatchdog(timeout)
         # On the node clock, as the commands' stamps: a sim paused in lockstep trips nothing.
         self._watchdog_timer = self.create_timer(timeout / 4, self._check_command_watchdog)
