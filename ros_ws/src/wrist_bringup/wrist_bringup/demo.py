@@ -543,8 +543,8 @@ def rate_section(runs: list[dict]) -> list[str]:
              f"The rate error split by what the reference does (moving, or holding at rest), the share of its power "
              f"above {VIBRATION_HZ:g} Hz (the laws' feedback is far slower: above it is vibration, not tracking lag) "
              "and the frequency of its spectrum's peak. The wrist's tendon-spring mode, at rest: 6.0 Hz, damping "
-             "ratio 0.22 (nominal), 3.7 Hz, 0.16 (mismatch); one microstep of one spool rings it to 0.19°/s "
-             "(`python bench/bench_mode.py`).", "",
+             "ratio 0.22 (nominal), 3.7 Hz, 0.16 (mismatch); one microstep of one spool (at 6400/rev) rings it to "
+             "0.098°/s (`python bench/bench_mode.py`).", "",
              "| controller | plant | RMSE rate (°/s) | moving | holding | power above "
              f"{VIBRATION_HZ:g} Hz | peak (Hz) |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     header = len(lines)
