@@ -51,3 +51,17 @@ def test_unknown_parameter_is_named(tmp_path):
     bad.write_text("wrist_controller:\n  ros__parameters:\n    mode: pid\n    gain: 1.0\n")
     with pytest.raises(ValueError, match=r"unknown parameter\(s\) \['gain'\]"):
         load_defaults(bad, "wrist_controller", (ParameterSpec("mode", "law", kind="string"),))
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "expected"),
+    [
+        ("feedback_notch_frequency", -1.0, "feedback_notch_frequency must be in [0, 500] Hz, got -1.0"),
+        ("feedback_notch_damping", 0.0, "feedback_notch_damping must be in [0.01, 10], got 0.0"),
+        ("adaptation_smoothing", -0.1, "adaptation_smoothing must be in [0, 100] s, got -0.1"),
+        ("adaptation_smoothing", "slow", "must be a number in s"),
+    ],
+)
+def test_the_notch_and_smoothing_refuse_bad_values_with_the_range(name, value, expected):
+    spec = next(s for s in SPECS if s.name == name)
+    assert expected in spec.check(value)
